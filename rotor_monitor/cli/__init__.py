@@ -1,0 +1,72 @@
+"""The ``rotor-monitor`` command line: one subcommand module each, registered below."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from rotor_monitor import __version__
+from rotor_monitor.errors import RotorMonitorError
+
+# Each module rotor_monitor.cli.<name> defines register(subparsers) that adds its parser and sets
+# ``func`` (args -> exit code). Listed in the order shown by --help.
+COMMANDS = (
+    "demo",
+    "bearings",
+    "campbell",
+    "run",
+    "simulate",
+    "echo",
+    "record",
+    "replay",
+    "bag",
+    "report",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="rotor-monitor",
+        description="Online rotor condition monitoring for multi-stage centrifugal pumps.",
+    )
+    parser.add_argument("--version", action="version", version=f"rotor-monitor {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"rotor_monitor.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"rotor_monitor.cli.{name}":
+                continue  # command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    # ROS arguments belong to rclpy: keep them out of argparse.
+    ros_args: list[str] = []
+    if "--ros-args" in args_list:
+        index = args_list.index("--ros-args")
+        args_list, ros_args = args_list[:index], args_list[index:]
+    parser = build_parser()
+    args = parser.parse_args(args_list)
+    args.ros_args = ros_args
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except RotorMonitorError as exc:
+        print(f"rotor-monitor {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

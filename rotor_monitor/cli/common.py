@@ -1,0 +1,57 @@
+"""Argument helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from rotor_monitor.config import Config, default_config_path, load_config
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """``a:b:n`` gives n speeds from a to b (rad/s); ``a,b,c`` gives a list."""
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            low, high, count = float(parts[0]), float(parts[1]), int(parts[2])
+            if count < 1 or not (math.isfinite(low) and math.isfinite(high)) or (count > 1 and high <= low):
+                raise ValueError
+            speeds = np.linspace(low, high, count)
+        else:
+            speeds = np.array([float(p) for p in text.split(",") if p.strip()])
+            if speeds.size == 0 or not np.all(np.isfinite(speeds)):
+                raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"invalid speeds {text!r}: use a:b:n (n speeds from a to b, rad/s) or a comma list"
+        ) from None
+    if np.any(speeds < 0):
+        raise argparse.ArgumentTypeError(f"invalid speeds {text!r}: speeds must be >= 0 rad/s")
+    return speeds
+
+
+def parse_orders(text: str) -> tuple[float, ...]:
+    try:
+        orders = tuple(float(p) for p in text.split(",") if p.strip())
+        if not orders or any(not math.isfinite(o) or o <= 0 for o in orders):
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid orders {text!r}: use a comma list of positive numbers") from None
+    return orders
+
+
+def add_config_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "config",
+        nargs="?",
+        default=None,
+        help=f"rotor config YAML (default: the packaged {default_config_path().name})",
+    )
+
+
+def load_config_arg(path: str | None) -> Config:
+    return load_config(path or default_config_path())

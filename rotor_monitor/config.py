@@ -1,0 +1,592 @@
+"""Rotor configuration: YAML (safe loading only) into frozen dataclasses, validated up front.
+
+Every key carries its SI unit in its name. A bad file raises one :class:`ConfigError` that names
+the key path, the value found and what was expected, before anything starts.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import MISSING, dataclass, field, fields
+from pathlib import Path
+from typing import Any, Union
+
+import yaml
+
+from rotor_monitor.errors import ConfigError
+
+MAX_CONFIG_BYTES = 1_000_000
+MAX_ELEMENTS = 500
+MAX_TABLE_POINTS = 10_000
+
+FILM_MODELS = ("double_layer_porous_short", "plain_short")
+BEARING_MODELS = (*FILM_MODELS, "linear", "table")
+
+
+# --------------------------------------------------------------------------- value objects
+
+
+@dataclass(frozen=True)
+class PorousLayer:
+    """One porous layer: thickness and permeability made dimensionless with the film thickness h.
+
+    thickness_ratio gamma_i = delta_i / h, permeability_ratio K_i = k_i / h**2.
+    """
+
+    thickness_ratio: float
+    permeability_ratio: float
+
+
+@dataclass(frozen=True)
+class ShaftElement:
+    """Euler-Bernoulli shaft element between node i and node i+1 (m)."""
+
+    length_m: float
+    outer_diameter_m: float
+    inner_diameter_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class Shaft:
+    youngs_modulus_pa: float
+    density_kg_m3: float
+    elements: tuple[ShaftElement, ...]  # expanded: one entry per element, left to right
+
+    @property
+    def node_count(self) -> int:
+        return len(self.elements) + 1
+
+
+@dataclass(frozen=True)
+class Disc:
+    """Rigid disc at a node (kg, kg m^2)."""
+
+    node: int
+    mass_kg: float
+    diametral_inertia_kg_m2: float
+    polar_inertia_kg_m2: float
+
+
+@dataclass(frozen=True)
+class FilmBearingConfig:
+    """Short (Ocvirk) journal bearing, plain or with a double porous layer on its surface."""
+
+    node: int
+    model: str  # "double_layer_porous_short" or "plain_short"
+    journal_radius_m: float
+    length_m: float
+    radial_clearance_m: float
+    viscosity_pa_s: float
+    porous_layers: tuple[PorousLayer, ...] = ()  # from the bearing surface outward
+    extra_static_load_n: tuple[float, float] = (0.0, 0.0)  # (x, y), added to the gravity share
+    max_eccentricity_ratio: float = 0.95  # beyond this the film is taken as unable to carry
+
+
+@dataclass(frozen=True)
+class LinearBearingConfig:
+    """Constant coefficients: K (N/m) and C (N s/m) in the fixed x, y frame."""
+
+    node: int
+    stiffness_n_m: tuple[tuple[float, float], tuple[float, float]]
+    damping_n_s_m: tuple[tuple[float, float], tuple[float, float]]
+    model: str = "linear"
+
+
+@dataclass(frozen=True)
+class TableBearingConfig:
+    """Coefficients versus speed from a data sheet, interpolated monotone-cubic (PCHIP)."""
+
+    node: int
+    speed_rad_s: tuple[float, ...]
+    kxx_n_m: tuple[float, ...]
+    kxy_n_m: tuple[float, ...]
+    kyx_n_m: tuple[float, ...]
+    kyy_n_m: tuple[float, ...]
+    cxx_n_s_m: tuple[float, ...]
+    cxy_n_s_m: tuple[float, ...]
+    cyx_n_s_m: tuple[float, ...]
+    cyy_n_s_m: tuple[float, ...]
+    model: str = "table"
+
+
+BearingConfig = Union[FilmBearingConfig, LinearBearingConfig, TableBearingConfig]
+
+
+@dataclass(frozen=True)
+class RotorConfig:
+    name: str
+    gravity_m_s2: float
+    shaft: Shaft
+    discs: tuple[Disc, ...]
+    bearings: tuple[BearingConfig, ...]
+
+
+@dataclass(frozen=True)
+class AnalysisConfig:
+    """Start-up analysis: Campbell grid over the operating range and the orders searched."""
+
+    speed_range_rad_s: tuple[float, float] = (10.0, 300.0)
+    campbell_points: int = 59
+    critical_speed_orders: tuple[float, ...] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0)
+
+
+@dataclass(frozen=True)
+class WatchedOrder:
+    """An excitation order the monitor watches: 1x unbalance, 2x misalignment, vane pass..."""
+
+    order: float
+    label: str
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    """Alert thresholds and signal handling of the monitor engine (units in the names)."""
+
+    watched_orders: tuple[WatchedOrder, ...] = (WatchedOrder(1.0, "1x unbalance"),)
+    critically_damped_amplification_factor: float = 2.5  # API 684: AF below this needs no margin
+    margin_below_max_pct: float = 16.0  # SM = min(16, 17 (1 - 1/(AF - 1.5))) for criticals below
+    margin_above_base_pct: float = 10.0  # SM = min(26, 10 + 17 (1 - 1/(AF - 1.5))) above
+    margin_above_max_pct: float = 26.0
+    margin_slope_pct: float = 17.0
+    required_margin_override_pct: float | None = None  # one fixed margin for every critical
+    early_warning_band_pct: float = 5.0  # WARN this many percentage points outside the margin
+    prediction_horizon_s: float = 10.0  # WARN when the trend enters the ERROR band this soon
+    dwell_limit_s: float = 10.0  # time inside a critical's band before the alert escalates
+    hysteresis_pct: float = 1.0  # percentage points needed to leave a band once inside it
+    debounce_s: float = 0.2  # a lower level must hold this long before it is reported
+    stability_onset_margin_pct: float = 10.0  # WARN when onset of instability lies this close
+    min_log_decrement: float = 0.1  # API 617 level I threshold for excitable forward modes
+    stale_timeout_s: float = 1.0  # no sample for this long: STALE
+    speed_filter_time_constant_s: float = 0.05  # first-order low-pass on the raw speed
+    trend_window_s: float = 1.0  # window of the least-squares acceleration estimate
+    max_speed_rad_s: float | None = None  # above this a sample is rejected (default 2x range)
+    nearest_modes: int = 4  # how many modes nearest the order lines a state carries
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole validated configuration plus the exact text it came from."""
+
+    rotor: RotorConfig
+    analysis: AnalysisConfig = AnalysisConfig()
+    monitor: MonitorConfig = MonitorConfig()
+    source_text: str = field(default="", compare=False)
+    source_path: str = field(default="", compare=False)
+
+
+# --------------------------------------------------------------------------- YAML loading
+
+
+class SafeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that also reads ``2.0e11`` and ``25e-6`` as floats (as YAML 1.2 does).
+
+    Plain PyYAML follows YAML 1.1, where an exponent needs a sign and a dot, so ``2.0e11`` would
+    silently become a string. No tag outside the YAML core schema is constructed.
+    """
+
+
+SafeLoader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+SafeLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def safe_load(text: str) -> Any:
+    """Load YAML text with :class:`SafeLoader` (no arbitrary object construction)."""
+    return yaml.load(text, Loader=SafeLoader)  # noqa: S506 - SafeLoader subclass
+
+
+# --------------------------------------------------------------------------- validation helpers
+
+
+class _Ctx:
+    """Carries the file name into every error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, value: object, expected: str) -> ConfigError:
+        return ConfigError(path, value, expected, self.source)
+
+    def mapping(self, value: object, path: str) -> Mapping[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(path, value, "a mapping of keys to values")
+        for key in value:
+            if not isinstance(key, str):
+                raise self.fail(f"{path}.{key!r}", key, "string keys")
+        return value
+
+    def sequence(self, value: object, path: str, min_len: int = 0, max_len: int = 10**6) -> list:
+        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+            raise self.fail(path, value, "a list")
+        if len(value) < min_len:
+            raise self.fail(path, value, f"a list of at least {min_len} entries")
+        if len(value) > max_len:
+            raise self.fail(path, f"<{len(value)} entries>", f"a list of at most {max_len} entries")
+        return list(value)
+
+    def keys(self, data: Mapping[str, Any], path: str, required: Sequence[str], optional: Sequence[str]) -> None:
+        for key in required:
+            if key not in data:
+                raise self.fail(f"{path}.{key}" if path else key, None, "this key (it is missing)")
+        allowed = set(required) | set(optional)
+        for key in data:
+            if key not in allowed:
+                raise self.fail(
+                    f"{path}.{key}" if path else key,
+                    data[key],
+                    f"no such key here (known keys: {', '.join(sorted(allowed))})",
+                )
+
+    def number(
+        self,
+        value: object,
+        path: str,
+        *,
+        positive: bool = False,
+        non_negative: bool = False,
+        unit: str = "",
+        upper: float | None = None,
+    ) -> float:
+        unit_txt = f" ({unit})" if unit else ""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(path, value, f"a number{unit_txt}")
+        number = float(value)
+        if not math.isfinite(number):
+            raise self.fail(path, value, f"a finite number{unit_txt}")
+        if positive and number <= 0.0:
+            raise self.fail(path, value, f"a positive number{unit_txt}")
+        if non_negative and number < 0.0:
+            raise self.fail(path, value, f"a number >= 0{unit_txt}")
+        if upper is not None and number > upper:
+            raise self.fail(path, value, f"a number <= {upper:g}{unit_txt}")
+        return number
+
+    def integer(self, value: object, path: str, lower: int, upper: int, what: str = "an integer") -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(path, value, f"{what} from {lower} to {upper}")
+        if not lower <= value <= upper:
+            raise self.fail(path, value, f"{what} from {lower} to {upper}")
+        return int(value)
+
+    def string(self, value: object, path: str, choices: Sequence[str] | None = None) -> str:
+        if not isinstance(value, str) or not value.strip():
+            expected = f"one of {', '.join(choices)}" if choices else "a non-empty string"
+            raise self.fail(path, value, expected)
+        if choices is not None and value not in choices:
+            raise self.fail(path, value, f"one of {', '.join(choices)}")
+        return value
+
+    def matrix2(self, value: object, path: str, unit: str) -> tuple[tuple[float, float], tuple[float, float]]:
+        rows = self.sequence(value, path)
+        if len(rows) != 2:
+            raise self.fail(path, value, f"a 2x2 matrix [[xx, xy], [yx, yy]] ({unit})")
+        out = []
+        for i, row in enumerate(rows):
+            cells = self.sequence(row, f"{path}[{i}]")
+            if len(cells) != 2:
+                raise self.fail(f"{path}[{i}]", row, f"a row of 2 numbers ({unit})")
+            out.append(tuple(self.number(c, f"{path}[{i}][{j}]", unit=unit) for j, c in enumerate(cells)))
+        return (out[0], out[1])  # type: ignore[return-value]
+
+
+# --------------------------------------------------------------------------- section parsers
+
+
+def _parse_shaft(ctx: _Ctx, data: object, path: str) -> Shaft:
+    data = ctx.mapping(data, path)
+    ctx.keys(data, path, ("youngs_modulus_pa", "density_kg_m3", "elements"), ())
+    modulus = ctx.number(data["youngs_modulus_pa"], f"{path}.youngs_modulus_pa", positive=True, unit="Pa")
+    density = ctx.number(data["density_kg_m3"], f"{path}.density_kg_m3", positive=True, unit="kg/m^3")
+    raw = ctx.sequence(data["elements"], f"{path}.elements", min_len=1, max_len=MAX_ELEMENTS)
+    elements: list[ShaftElement] = []
+    for i, item in enumerate(raw):
+        p = f"{path}.elements[{i}]"
+        item = ctx.mapping(item, p)
+        ctx.keys(item, p, ("length_m", "outer_diameter_m"), ("inner_diameter_m", "count"))
+        length = ctx.number(item["length_m"], f"{p}.length_m", positive=True, unit="m")
+        outer = ctx.number(item["outer_diameter_m"], f"{p}.outer_diameter_m", positive=True, unit="m")
+        inner = ctx.number(item.get("inner_diameter_m", 0.0), f"{p}.inner_diameter_m", non_negative=True, unit="m")
+        if inner >= outer:
+            raise ctx.fail(f"{p}.inner_diameter_m", inner, f"less than outer_diameter_m = {outer:g} m")
+        count = ctx.integer(item.get("count", 1), f"{p}.count", 1, MAX_ELEMENTS, "a whole count")
+        elements.extend([ShaftElement(length, outer, inner)] * count)
+        if len(elements) > MAX_ELEMENTS:
+            raise ctx.fail(f"{p}.count", count, f"at most {MAX_ELEMENTS} elements in all")
+    return Shaft(modulus, density, tuple(elements))
+
+
+def _parse_disc(ctx: _Ctx, item: object, p: str, node_count: int) -> Disc:
+    item = ctx.mapping(item, p)
+    ctx.keys(item, p, ("node", "mass_kg", "diametral_inertia_kg_m2", "polar_inertia_kg_m2"), ())
+    return Disc(
+        node=ctx.integer(item["node"], f"{p}.node", 0, node_count - 1, "a node index of the shaft"),
+        mass_kg=ctx.number(item["mass_kg"], f"{p}.mass_kg", non_negative=True, unit="kg"),
+        diametral_inertia_kg_m2=ctx.number(
+            item["diametral_inertia_kg_m2"], f"{p}.diametral_inertia_kg_m2", non_negative=True, unit="kg m^2"
+        ),
+        polar_inertia_kg_m2=ctx.number(
+            item["polar_inertia_kg_m2"], f"{p}.polar_inertia_kg_m2", non_negative=True, unit="kg m^2"
+        ),
+    )
+
+
+_FILM_REQUIRED = ("node", "model", "journal_radius_m", "length_m", "radial_clearance_m", "viscosity_pa_s")
+_TABLE_COLUMNS = (
+    ("kxx_n_m", "N/m"),
+    ("kxy_n_m", "N/m"),
+    ("kyx_n_m", "N/m"),
+    ("kyy_n_m", "N/m"),
+    ("cxx_n_s_m", "N s/m"),
+    ("cxy_n_s_m", "N s/m"),
+    ("cyx_n_s_m", "N s/m"),
+    ("cyy_n_s_m", "N s/m"),
+)
+
+
+def _parse_bearing(ctx: _Ctx, item: object, p: str, node_count: int) -> BearingConfig:
+    item = ctx.mapping(item, p)
+    if "model" not in item:
+        raise ctx.fail(f"{p}.model", None, f"this key (it is missing): one of {', '.join(BEARING_MODELS)}")
+    model = ctx.string(item["model"], f"{p}.model", BEARING_MODELS)
+    if "node" not in item:
+        raise ctx.fail(f"{p}.node", None, "this key (it is missing)")
+    node = ctx.integer(item["node"], f"{p}.node", 0, node_count - 1, "a node index of the shaft")
+    if model == "linear":
+        ctx.keys(item, p, ("node", "model", "stiffness_n_m", "damping_n_s_m"), ())
+        return LinearBearingConfig(
+            node=node,
+            stiffness_n_m=ctx.matrix2(item["stiffness_n_m"], f"{p}.stiffness_n_m", "N/m"),
+            damping_n_s_m=ctx.matrix2(item["damping_n_s_m"], f"{p}.damping_n_s_m", "N s/m"),
+        )
+    if model == "table":
+        ctx.keys(item, p, ("node", "model", "speed_rad_s", *[c for c, _ in _TABLE_COLUMNS]), ())
+        speeds = ctx.sequence(item["speed_rad_s"], f"{p}.speed_rad_s", min_len=2, max_len=MAX_TABLE_POINTS)
+        speed_vals = tuple(
+            ctx.number(v, f"{p}.speed_rad_s[{i}]", non_negative=True, unit="rad/s") for i, v in enumerate(speeds)
+        )
+        for i in range(1, len(speed_vals)):
+            if speed_vals[i] <= speed_vals[i - 1]:
+                raise ctx.fail(f"{p}.speed_rad_s[{i}]", speed_vals[i], "speeds in strictly increasing order")
+        columns = {}
+        for name, unit in _TABLE_COLUMNS:
+            col = ctx.sequence(item[name], f"{p}.{name}")
+            if len(col) != len(speed_vals):
+                raise ctx.fail(f"{p}.{name}", f"<{len(col)} entries>", f"{len(speed_vals)} entries, one per speed")
+            columns[name] = tuple(ctx.number(v, f"{p}.{name}[{i}]", unit=unit) for i, v in enumerate(col))
+        return TableBearingConfig(node=node, speed_rad_s=speed_vals, **columns)
+    optional = ["extra_static_load_n", "max_eccentricity_ratio"]
+    if model == "double_layer_porous_short":
+        required = (*_FILM_REQUIRED, "porous_layers")
+    else:
+        required = _FILM_REQUIRED
+    ctx.keys(item, p, required, optional)
+    radius = ctx.number(item["journal_radius_m"], f"{p}.journal_radius_m", positive=True, unit="m")
+    length = ctx.number(item["length_m"], f"{p}.length_m", positive=True, unit="m")
+    clearance = ctx.number(item["radial_clearance_m"], f"{p}.radial_clearance_m", positive=True, unit="m")
+    if clearance >= radius:
+        raise ctx.fail(f"{p}.radial_clearance_m", clearance, f"a clearance smaller than journal_radius_m = {radius:g} m")
+    viscosity = ctx.number(item["viscosity_pa_s"], f"{p}.viscosity_pa_s", positive=True, unit="Pa s")
+    layers: tuple[PorousLayer, ...] = ()
+    if model == "double_layer_porous_short":
+        raw = ctx.sequence(item["porous_layers"], f"{p}.porous_layers")
+        if len(raw) != 2:
+            raise ctx.fail(f"{p}.porous_layers", raw, "exactly 2 layers (layer I on the bearing surface, then II)")
+        parsed = []
+        for j, layer in enumerate(raw):
+            lp = f"{p}.porous_layers[{j}]"
+            layer = ctx.mapping(layer, lp)
+            ctx.keys(layer, lp, ("thickness_ratio", "permeability_ratio"), ())
+            gamma = ctx.number(layer["thickness_ratio"], f"{lp}.thickness_ratio", positive=True, unit="-")
+            perm = ctx.number(layer["permeability_ratio"], f"{lp}.permeability_ratio", positive=True, unit="-")
+            parsed.append(PorousLayer(gamma, perm))
+        layers = tuple(parsed)
+    load = item.get("extra_static_load_n", [0.0, 0.0])
+    load_list = ctx.sequence(load, f"{p}.extra_static_load_n")
+    if len(load_list) != 2:
+        raise ctx.fail(f"{p}.extra_static_load_n", load, "a pair [x, y] of forces (N)")
+    extra = tuple(ctx.number(v, f"{p}.extra_static_load_n[{i}]", unit="N") for i, v in enumerate(load_list))
+    max_ecc = ctx.number(item.get("max_eccentricity_ratio", 0.95), f"{p}.max_eccentricity_ratio", positive=True)
+    if max_ecc >= 1.0:
+        raise ctx.fail(f"{p}.max_eccentricity_ratio", max_ecc, "a ratio between 0 and 1 (exclusive)")
+    return FilmBearingConfig(
+        node=node,
+        model=model,
+        journal_radius_m=radius,
+        length_m=length,
+        radial_clearance_m=clearance,
+        viscosity_pa_s=viscosity,
+        porous_layers=layers,
+        extra_static_load_n=(extra[0], extra[1]),
+        max_eccentricity_ratio=max_ecc,
+    )
+
+
+def _parse_rotor(ctx: _Ctx, data: object) -> RotorConfig:
+    path = "rotor"
+    data = ctx.mapping(data, path)
+    ctx.keys(data, path, ("name", "shaft", "bearings"), ("gravity_m_s2", "discs"))
+    name = ctx.string(data["name"], f"{path}.name")
+    gravity = ctx.number(data.get("gravity_m_s2", 9.81), f"{path}.gravity_m_s2", non_negative=True, unit="m/s^2")
+    shaft = _parse_shaft(ctx, data["shaft"], f"{path}.shaft")
+    discs = tuple(
+        _parse_disc(ctx, d, f"{path}.discs[{i}]", shaft.node_count)
+        for i, d in enumerate(ctx.sequence(data.get("discs", []), f"{path}.discs", max_len=MAX_ELEMENTS))
+    )
+    raw_bearings = ctx.sequence(data["bearings"], f"{path}.bearings", min_len=1, max_len=MAX_ELEMENTS)
+    bearings = []
+    seen: dict[int, int] = {}
+    for i, b in enumerate(raw_bearings):
+        bearing = _parse_bearing(ctx, b, f"{path}.bearings[{i}]", shaft.node_count)
+        if bearing.node in seen:
+            raise ctx.fail(
+                f"{path}.bearings[{i}].node", bearing.node, f"a node without a bearing (bearings[{seen[bearing.node]}] is there)"
+            )
+        seen[bearing.node] = i
+        bearings.append(bearing)
+    return RotorConfig(name, gravity, shaft, discs, tuple(bearings))
+
+
+def _parse_analysis(ctx: _Ctx, data: object) -> AnalysisConfig:
+    path = "analysis"
+    data = ctx.mapping(data, path)
+    ctx.keys(data, path, (), ("speed_range_rad_s", "campbell_points", "critical_speed_orders"))
+    default = AnalysisConfig()
+    rng = data.get("speed_range_rad_s", list(default.speed_range_rad_s))
+    rng_list = ctx.sequence(rng, f"{path}.speed_range_rad_s")
+    if len(rng_list) != 2:
+        raise ctx.fail(f"{path}.speed_range_rad_s", rng, "a pair [low, high] of speeds (rad/s)")
+    low = ctx.number(rng_list[0], f"{path}.speed_range_rad_s[0]", positive=True, unit="rad/s")
+    high = ctx.number(rng_list[1], f"{path}.speed_range_rad_s[1]", positive=True, unit="rad/s", upper=1e5)
+    if high <= low:
+        raise ctx.fail(f"{path}.speed_range_rad_s[1]", high, f"a speed above the low end {low:g} rad/s")
+    points = ctx.integer(data.get("campbell_points", default.campbell_points), f"{path}.campbell_points", 3, 20_000)
+    orders_raw = ctx.sequence(
+        data.get("critical_speed_orders", list(default.critical_speed_orders)), f"{path}.critical_speed_orders", 1, 50
+    )
+    orders = tuple(
+        ctx.number(o, f"{path}.critical_speed_orders[{i}]", positive=True, upper=100.0) for i, o in enumerate(orders_raw)
+    )
+    return AnalysisConfig((low, high), points, orders)
+
+
+def _parse_watched_orders(ctx: _Ctx, value: object, path: str) -> tuple[WatchedOrder, ...]:
+    items = ctx.sequence(value, path, min_len=1, max_len=20)
+    out = []
+    for i, item in enumerate(items):
+        p = f"{path}[{i}]"
+        if isinstance(item, Mapping):
+            item = ctx.mapping(item, p)
+            ctx.keys(item, p, ("order",), ("label",))
+            order = ctx.number(item["order"], f"{p}.order", positive=True, upper=100.0)
+            label = ctx.string(item.get("label", f"{order:g}x"), f"{p}.label")
+        else:
+            order = ctx.number(item, p, positive=True, upper=100.0)
+            label = {1.0: "1x unbalance", 2.0: "2x misalignment"}.get(order, f"{order:g}x")
+        out.append(WatchedOrder(order, label))
+    return tuple(out)
+
+
+def _parse_monitor(ctx: _Ctx, data: object) -> MonitorConfig:
+    """Generic parser driven by the MonitorConfig dataclass: every float field >= 0."""
+    path = "monitor"
+    data = ctx.mapping(data, path)
+    known = {f.name: f for f in fields(MonitorConfig)}
+    ctx.keys(data, path, (), tuple(known))
+    values: dict[str, Any] = {}
+    for key, value in data.items():
+        p = f"{path}.{key}"
+        if key == "watched_orders":
+            values[key] = _parse_watched_orders(ctx, value, p)
+        elif key == "nearest_modes":
+            values[key] = ctx.integer(value, p, 1, 50)
+        elif value is None and known[key].default is None:
+            values[key] = None
+        else:
+            values[key] = ctx.number(value, p, non_negative=True)
+    return MonitorConfig(**values)
+
+
+_SECTIONS: dict[str, Callable[[_Ctx, object], Any]] = {
+    "rotor": _parse_rotor,
+    "analysis": _parse_analysis,
+    "monitor": _parse_monitor,
+}
+
+
+def parse_config(data: object, source: str = "<config>", text: str = "") -> Config:
+    """Validate an already-loaded YAML document; raise ConfigError naming the first bad key."""
+    ctx = _Ctx(source)
+    top = ctx.mapping(data, "(top level)")
+    ctx.keys(top, "", ("rotor",), ("analysis", "monitor"))
+    parsed = {name: parser(ctx, top[name]) for name, parser in _SECTIONS.items() if name in top}
+    return Config(**parsed, source_text=text, source_path=source)
+
+
+def parse_config_text(text: str, source: str = "<config>") -> Config:
+    """Parse YAML text with safe loading only."""
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError("(file)", f"<{len(text)} bytes>", f"a config of at most {MAX_CONFIG_BYTES} bytes", source)
+    try:
+        data = safe_load(text)
+    except yaml.YAMLError as exc:
+        detail = " ".join(str(exc).split())
+        raise ConfigError("(file)", "<unparsable>", f"valid YAML ({detail})", source) from None
+    except RecursionError:
+        raise ConfigError("(file)", "<too deeply nested>", "a YAML document of sane depth", source) from None
+    if data is None:
+        raise ConfigError("(file)", None, "a YAML mapping with a top-level 'rotor' key (the file is empty)", source)
+    try:
+        return parse_config(data, source, text)
+    except RecursionError:
+        raise ConfigError("(file)", "<too deeply nested>", "a YAML document of sane depth", source) from None
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a config file."""
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError("(file)", str(p), f"a readable file ({exc.strerror or exc})", str(p)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError("(file)", str(p), "UTF-8 text", str(p)) from None
+    return parse_config_text(text, str(p))
+
+
+def default_config_path() -> Path:
+    """The packaged default rotor: config/pump_rotor.yaml (source tree or ament share folder)."""
+    here = Path(__file__).resolve().parent
+    candidates = [here.parent / "config" / "pump_rotor.yaml"]
+    try:  # installed by colcon: share/rotor_monitor/config
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("rotor_monitor")) / "config" / "pump_rotor.yaml")
+    except Exception:  # noqa: BLE001 - ament index absent or package not installed
+        pass
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    return candidates[0]
+
+
+def config_defaults_of(cls: type) -> dict[str, Any]:
+    """Default values of a config dataclass (for documentation and ROS parameter defaults)."""
+    out = {}
+    for f in fields(cls):
+        if f.default is not MISSING:
+            out[f.name] = f.default
+    return out
