@@ -163,6 +163,9 @@ class MonitorConfig:
     trend_window_s: float = 1.0  # window of the least-squares acceleration estimate
     max_speed_rad_s: float | None = None  # above this a sample is rejected (default 2x range)
     nearest_modes: int = 4  # how many modes nearest the order lines a state carries
+    reverse_rotation_threshold_rad_s: float = 1.0  # speeds below minus this are reverse rotation
+    excitation_band_pct: float = 25.0  # a forward mode this close to a watched order line is excitable
+    bad_sample_hold_s: float = 2.0  # speed input stays WARN this long after a rejected sample
 
 
 @dataclass(frozen=True)
@@ -396,7 +399,9 @@ def _parse_bearing(ctx: _Ctx, item: object, p: str, node_count: int) -> BearingC
     length = ctx.number(item["length_m"], f"{p}.length_m", positive=True, unit="m")
     clearance = ctx.number(item["radial_clearance_m"], f"{p}.radial_clearance_m", positive=True, unit="m")
     if clearance >= radius:
-        raise ctx.fail(f"{p}.radial_clearance_m", clearance, f"a clearance smaller than journal_radius_m = {radius:g} m")
+        raise ctx.fail(
+            f"{p}.radial_clearance_m", clearance, f"a clearance smaller than journal_radius_m = {radius:g} m"
+        )
     viscosity = ctx.number(item["viscosity_pa_s"], f"{p}.viscosity_pa_s", positive=True, unit="Pa s")
     layers: tuple[PorousLayer, ...] = ()
     if model == "double_layer_porous_short":
@@ -412,6 +417,11 @@ def _parse_bearing(ctx: _Ctx, item: object, p: str, node_count: int) -> BearingC
             perm = ctx.number(layer["permeability_ratio"], f"{lp}.permeability_ratio", positive=True, unit="-")
             parsed.append(PorousLayer(gamma, perm))
         layers = tuple(parsed)
+        filled = sum(layer.thickness_ratio for layer in layers)
+        if filled >= 1.0:  # the layers must leave a free film between them and the journal
+            raise ctx.fail(
+                f"{p}.porous_layers", raw, f"thickness ratios summing below 1 (they fill {filled:g} of the gap)"
+            )
     load = item.get("extra_static_load_n", [0.0, 0.0])
     load_list = ctx.sequence(load, f"{p}.extra_static_load_n")
     if len(load_list) != 2:
@@ -451,7 +461,9 @@ def _parse_rotor(ctx: _Ctx, data: object) -> RotorConfig:
         bearing = _parse_bearing(ctx, b, f"{path}.bearings[{i}]", shaft.node_count)
         if bearing.node in seen:
             raise ctx.fail(
-                f"{path}.bearings[{i}].node", bearing.node, f"a node without a bearing (bearings[{seen[bearing.node]}] is there)"
+                f"{path}.bearings[{i}].node",
+                bearing.node,
+                f"a node without a bearing (bearings[{seen[bearing.node]}] is there)",
             )
         seen[bearing.node] = i
         bearings.append(bearing)
@@ -476,7 +488,8 @@ def _parse_analysis(ctx: _Ctx, data: object) -> AnalysisConfig:
         data.get("critical_speed_orders", list(default.critical_speed_orders)), f"{path}.critical_speed_orders", 1, 50
     )
     orders = tuple(
-        ctx.number(o, f"{path}.critical_speed_orders[{i}]", positive=True, upper=100.0) for i, o in enumerate(orders_raw)
+        ctx.number(o, f"{path}.critical_speed_orders[{i}]", positive=True, upper=100.0)
+        for i, o in enumerate(orders_raw)
     )
     return AnalysisConfig((low, high), points, orders)
 
@@ -575,7 +588,7 @@ def default_config_path() -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         candidates.append(Path(get_package_share_directory("rotor_monitor")) / "config" / "pump_rotor.yaml")
-    except Exception:  # noqa: BLE001 - ament index absent or package not installed
+    except Exception:  # noqa: S110 - ament index absent or package not installed
         pass
     for candidate in candidates:
         if candidate.is_file():

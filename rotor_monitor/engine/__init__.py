@@ -1,0 +1,1 @@
+"""The monitor engine: one speed sample in, one immutable monitoring state out. No ROS imports."""

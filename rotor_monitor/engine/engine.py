@@ -1,0 +1,667 @@
+"""The monitor engine: one speed sample in, one immutable MonitorState out.
+
+Pure Python and numpy (no ROS), so the live node, the offline replay and the command line run the
+same code and give the same answers. At start-up it computes the Campbell diagram and the critical
+speeds over the configured range once; at every accepted sample it solves the rotor model exactly at
+the (low-pass filtered) sample speed. Deterministic: time comes only from the sample stamps, so the
+same samples with the same config give bit-identical states.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotor_monitor.config import Config, MonitorConfig, WatchedOrder
+from rotor_monitor.engine.margins import (
+    actual_margin_pct,
+    band_edges_rad_s,
+    required_margin_pct,
+)
+from rotor_monitor.engine.state import (
+    Alert,
+    Concern,
+    CriticalProximity,
+    Level,
+    ModeView,
+    MonitorState,
+    Rejection,
+)
+from rotor_monitor.errors import ModelNotApplicable
+from rotor_monitor.physics import campbell as campbell_mod
+from rotor_monitor.physics.rotor import RotorModel
+from rotor_monitor.physics.types import CriticalSpeed, ModalSolution, Mode, Whirl
+
+NS = 1_000_000_000
+ORDER_TOLERANCE = 1e-9
+CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
+
+
+def _rpm(speed_rad_s: float) -> float:
+    return speed_rad_s * 60.0 / (2.0 * math.pi)
+
+
+@dataclass(frozen=True)
+class WatchedCritical:
+    """A critical speed of a watched order, with its required margins (percent)."""
+
+    index: int
+    critical: CriticalSpeed
+    label: str
+    amplification_factor: float
+    margin_if_below_pct: float  # required when the critical lies below the running speed
+    margin_if_above_pct: float  # required when the critical lies above the running speed
+
+    @property
+    def needs_margin(self) -> bool:
+        return self.margin_if_below_pct > 0.0 or self.margin_if_above_pct > 0.0
+
+    def required_pct(self, speed_rad_s: float) -> float:
+        below = self.critical.speed_rad_s <= speed_rad_s
+        return self.margin_if_below_pct if below else self.margin_if_above_pct
+
+    def error_band_rad_s(self) -> tuple[float, float]:
+        return band_edges_rad_s(self.critical.speed_rad_s, self.margin_if_below_pct, self.margin_if_above_pct)
+
+
+@dataclass(frozen=True)
+class _Want:
+    """An alert the current sample asks for (before debounce)."""
+
+    concern: str
+    code: str
+    level: Level
+    message: str
+    critical: CriticalSpeed | None = None
+    mode: Mode | None = None
+    margin_pct: float = math.nan
+    required_margin_pct: float = math.nan
+    time_to_critical_s: float = math.nan
+    dwell_s: float = 0.0
+
+
+class _BandTrack:
+    """Hysteresis state of one critical's bands (mutable, internal)."""
+
+    __slots__ = ("band", "entry_side", "error_since_ns", "error_time_ns", "warn_since_ns")
+
+    def __init__(self) -> None:
+        self.band = Level.OK  # OK, WARN (early-warning band) or ERROR (inside the required margin)
+        self.warn_since_ns: int | None = None  # entered the early-warning band (or the ERROR band directly)
+        self.error_since_ns: int | None = None
+        self.error_time_ns = 0  # time spent inside the ERROR band in this visit
+        self.entry_side = ""
+
+
+class _Trend:
+    """Least-squares slope of speed over a sliding time window, with O(1) running sums."""
+
+    def __init__(self, window_s: float) -> None:
+        self.window_ns = max(int(window_s * NS), 1)
+        self.points: deque[tuple[int, float]] = deque()
+        self.ref_ns = 0
+        self._sums = [0.0, 0.0, 0.0, 0.0, 0.0]  # n, t, v, tt, tv
+
+    def reset(self) -> None:
+        self.points.clear()
+        self._sums = [0.0] * 5
+
+    def _rebase(self, ref_ns: int) -> None:
+        self.ref_ns = ref_ns
+        sums = [0.0] * 5
+        for stamp, value in self.points:
+            t = (stamp - ref_ns) / NS
+            sums[0] += 1.0
+            sums[1] += t
+            sums[2] += value
+            sums[3] += t * t
+            sums[4] += t * value
+        self._sums = sums
+
+    def add(self, stamp_ns: int, value: float) -> float:
+        if not self.points or stamp_ns - self.ref_ns > 8 * self.window_ns:
+            self.points.append((stamp_ns, value))
+            while self.points and stamp_ns - self.points[0][0] > self.window_ns:
+                self.points.popleft()
+            self._rebase(self.points[0][0])
+        else:
+            self.points.append((stamp_ns, value))
+            t = (stamp_ns - self.ref_ns) / NS
+            s = self._sums
+            s[0] += 1.0
+            s[1] += t
+            s[2] += value
+            s[3] += t * t
+            s[4] += t * value
+            while stamp_ns - self.points[0][0] > self.window_ns:
+                old_stamp, old_value = self.points.popleft()
+                t = (old_stamp - self.ref_ns) / NS
+                s[0] -= 1.0
+                s[1] -= t
+                s[2] -= old_value
+                s[3] -= t * t
+                s[4] -= t * old_value
+        n, st, sv, stt, stv = self._sums
+        if n < 3:
+            return 0.0
+        denominator = n * stt - st * st
+        if denominator <= 1e-12 * max(n * stt, 1e-30):
+            return 0.0
+        return (n * stv - st * sv) / denominator
+
+
+class MonitorEngine:
+    """Critical-speed proximity and stability monitor for one rotor.
+
+    ``process`` takes one sample (stamp in ns, speed in rad/s) and returns a MonitorState, or a
+    Rejection for a bad sample; it never raises for any sample. ``check_stale`` lets a live caller
+    report a silent input before the next sample arrives.
+    """
+
+    def __init__(self, config: Config, *, model: RotorModel | None = None) -> None:
+        self.config = config
+        mon = config.monitor
+        self._mon = mon
+        self.model = model if model is not None else RotorModel.from_config(config.rotor)
+        self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
+        low, high = config.analysis.speed_range_rad_s
+        self.max_speed_rad_s = mon.max_speed_rad_s if mon.max_speed_rad_s is not None else 2.0 * high
+        orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
+        speeds = np.linspace(low, high, config.analysis.campbell_points)
+        self.campbell = campbell_mod.campbell(self.model.solve, speeds, tuple(orders))
+        self.watched_criticals = self._watch(self.campbell.critical_speeds, mon)
+        self._tracks = [_BandTrack() for _ in self.watched_criticals]
+        self._trend = _Trend(mon.trend_window_s)
+        self._active: dict[tuple[str, ...], Alert] = {}
+        self._pending_lower: dict[tuple[str, ...], int] = {}
+        self._rejections: dict[str, int] = {}
+        self._accepted = 0
+        self._last_stamp_ns: int | None = None
+        self._filtered: float | None = None
+        self._stale = False
+        self._last_reject_ns: int | None = None
+
+    # ------------------------------------------------------------------ set-up
+
+    @staticmethod
+    def _watch(criticals: tuple[CriticalSpeed, ...], mon: MonitorConfig) -> tuple[WatchedCritical, ...]:
+        out = []
+        for critical in criticals:
+            label = _label_of(critical.order, mon.watched_orders)
+            if label is None:
+                continue
+            af = critical.amplification_factor
+            out.append(
+                WatchedCritical(
+                    index=len(out),
+                    critical=critical,
+                    label=label,
+                    amplification_factor=af,
+                    margin_if_below_pct=required_margin_pct(af, True, mon),
+                    margin_if_above_pct=required_margin_pct(af, False, mon),
+                )
+            )
+        return tuple(out)
+
+    # ------------------------------------------------------------------ queries
+
+    def levels(self) -> dict[str, Level]:
+        """Current level per concern (max over that concern's active alerts)."""
+        levels = dict.fromkeys(CONCERNS, Level.OK)
+        for alert in self._active.values():
+            levels[alert.concern] = max(levels[alert.concern], alert.level)
+        return levels
+
+    def level(self) -> Level:
+        return max(self.levels().values())
+
+    def active_alerts(self) -> tuple[Alert, ...]:
+        return tuple(self._active.values())
+
+    def rejection_counts(self) -> dict[str, int]:
+        return dict(self._rejections)
+
+    @property
+    def samples_accepted(self) -> int:
+        return self._accepted
+
+    @property
+    def samples_rejected(self) -> int:
+        return sum(self._rejections.values())
+
+    # ------------------------------------------------------------------ input
+
+    def _validate(self, stamp_ns: object, speed: object) -> Rejection | None:
+        try:
+            stamp = int(stamp_ns)  # type: ignore[call-overload]
+            if stamp != stamp_ns or isinstance(stamp_ns, bool):
+                raise TypeError
+        except (TypeError, ValueError, OverflowError):
+            return Rejection(-1, math.nan, "bad_timestamp", f"timestamp {stamp_ns!r} is not an integer in ns")
+        try:
+            value = float(speed)  # type: ignore[arg-type]
+        except (TypeError, ValueError, OverflowError):
+            return Rejection(stamp, math.nan, "not_a_number", f"speed {speed!r} is not a number")
+        if not 0 <= stamp < 2**63:
+            return Rejection(stamp, value, "bad_timestamp", f"timestamp {stamp} ns is outside 0..2^63")
+        if math.isnan(value):
+            return Rejection(stamp, value, "nan", "speed is NaN")
+        if math.isinf(value):
+            return Rejection(stamp, value, "infinite", "speed is infinite")
+        if abs(value) > self.max_speed_rad_s:
+            return Rejection(
+                stamp, value, "over_range", f"|speed| {value:g} rad/s above the limit {self.max_speed_rad_s:g} rad/s"
+            )
+        if self._last_stamp_ns is not None:
+            if stamp < self._last_stamp_ns:
+                return Rejection(
+                    stamp, value, "time_backwards", f"timestamp {stamp} ns before {self._last_stamp_ns} ns"
+                )
+            if stamp == self._last_stamp_ns:
+                return Rejection(stamp, value, "duplicate", f"timestamp {stamp} ns repeated")
+        return None
+
+    def process(self, stamp_ns: int, speed_rad_s: float) -> MonitorState | Rejection:
+        """Feed one sample; return its state, or a Rejection (counted) for a bad sample."""
+        rejection = self._validate(stamp_ns, speed_rad_s)
+        if rejection is not None:
+            self._rejections[rejection.kind] = self._rejections.get(rejection.kind, 0) + 1
+            self._last_reject_ns = self._last_stamp_ns if self._last_stamp_ns is not None else 0
+            return rejection
+        stamp, raw = int(stamp_ns), float(speed_rad_s)
+        events: list[Alert] = []
+        gap = None if self._last_stamp_ns is None else stamp - self._last_stamp_ns
+        timeout_ns = int(self._mon.stale_timeout_s * NS)
+        if gap is not None and gap > timeout_ns and not self._stale:
+            events.extend(self._set_stale(self._last_stamp_ns + timeout_ns))  # type: ignore[operator]
+        restart = self._stale or gap is None
+        if self._stale:
+            events.extend(self._clear_stale(stamp))
+        self._last_stamp_ns = stamp
+        self._accepted += 1
+        filtered = self._filter(raw, gap, restart)
+        if restart:
+            self._trend.reset()
+        acceleration = self._trend.add(stamp, filtered)
+        return self._evaluate(stamp, raw, filtered, acceleration, events)
+
+    def check_stale(self, now_ns: int) -> tuple[Alert, ...]:
+        """Raise STALE if no sample arrived for the stale timeout before ``now_ns`` (same time base)."""
+        if self._stale or self._last_stamp_ns is None:
+            return ()
+        timeout_ns = int(self._mon.stale_timeout_s * NS)
+        if now_ns - self._last_stamp_ns <= timeout_ns:
+            return ()
+        return tuple(self._set_stale(self._last_stamp_ns + timeout_ns))
+
+    # ------------------------------------------------------------------ internals
+
+    def _filter(self, raw: float, gap: int | None, restart: bool) -> float:
+        tau = self._mon.speed_filter_time_constant_s
+        if restart or self._filtered is None or tau <= 0.0 or gap is None:
+            self._filtered = raw
+        else:
+            alpha = 1.0 - math.exp(-(gap / NS) / tau)
+            self._filtered = self._filtered + alpha * (raw - self._filtered)
+        return self._filtered
+
+    def _set_stale(self, stamp: int) -> list[Alert]:
+        self._stale = True
+        alert = Alert(
+            stamp_ns=stamp,
+            concern=Concern.SPEED_INPUT,
+            code="STALE_INPUT",
+            level=Level.STALE,
+            active=True,
+            message=f"no speed sample for {self._mon.stale_timeout_s:g} s",
+            speed_rad_s=self._filtered if self._filtered is not None else math.nan,
+        )
+        self._active[("input", "stale")] = alert
+        return [alert]
+
+    def _clear_stale(self, stamp: int) -> list[Alert]:
+        self._stale = False
+        old = self._active.pop(("input", "stale"), None)
+        if old is None:
+            return []
+        return [_cleared(old, stamp, "speed samples resumed")]
+
+    def _evaluate(self, stamp: int, raw: float, speed: float, acceleration: float, events: list[Alert]) -> MonitorState:
+        mon = self._mon
+        wants: dict[tuple[str, ...], _Want] = {}
+        solution: ModalSolution | None = None
+        note = ""
+        if speed < -mon.reverse_rotation_threshold_rad_s:
+            note = "reverse rotation: the model covers forward spin only"
+            wants[("input", "reverse")] = _Want(
+                Concern.SPEED_INPUT,
+                "REVERSE_ROTATION",
+                Level.WARN,
+                f"reverse rotation at {speed:.1f} rad/s ({_rpm(speed):.0f} rpm): check valve / driven backwards?",
+            )
+        elif speed < self.min_model_speed_rad_s or speed <= 0.0:
+            if abs(speed) <= mon.reverse_rotation_threshold_rad_s:
+                note = "standstill"
+            else:
+                note = (
+                    f"slow roll: below {self.min_model_speed_rad_s:.2f} rad/s the bearing film cannot carry the"
+                    " static load, the model does not apply"
+                )
+        else:
+            try:
+                solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed))
+            except ModelNotApplicable as exc:
+                note = f"model does not apply: {exc}"
+        if self._last_reject_ns is not None and stamp - self._last_reject_ns <= mon.bad_sample_hold_s * NS:
+            counts = ", ".join(f"{k} {v}" for k, v in sorted(self._rejections.items()))
+            wants[("input", "bad")] = _Want(
+                Concern.SPEED_INPUT, "BAD_SAMPLES", Level.WARN, f"bad speed samples rejected ({counts})"
+            )
+
+        proximities = self._proximities(speed) if speed > 0.0 else ()
+        if solution is not None:
+            self._proximity_wants(stamp, speed, acceleration, proximities, wants)
+            min_logdec, views = self._stability_wants(speed, solution, wants)
+        else:
+            self._reset_tracks()
+            min_logdec, views = math.nan, ()
+        events.extend(self._reconcile(stamp, speed, wants))
+
+        below = [p for p in proximities if p.side == "below"]
+        above = [p for p in proximities if p.side == "above"]
+        levels = self.levels()
+        return MonitorState(
+            stamp_ns=stamp,
+            speed_raw_rad_s=raw,
+            speed_filtered_rad_s=speed,
+            acceleration_rad_s2=acceleration,
+            model_applies=solution is not None,
+            model_note=note,
+            bearings=solution.bearings if solution is not None else (),
+            nearest_modes=views,
+            critical_below=max(below, key=lambda p: p.critical.speed_rad_s) if below else None,
+            critical_above=min(above, key=lambda p: p.critical.speed_rad_s) if above else None,
+            min_log_decrement=min_logdec,
+            instability_onset_rad_s=_nan_if_none(self.campbell.instability_onset_rad_s),
+            level=max(levels.values()),
+            levels=levels,
+            active_alerts=tuple(self._active.values()),
+            events=tuple(events),
+            samples_accepted=self._accepted,
+            samples_rejected=self.samples_rejected,
+        )
+
+    def _proximities(self, speed: float) -> tuple[CriticalProximity, ...]:
+        out = []
+        for watched in self.watched_criticals:
+            c = watched.critical.speed_rad_s
+            out.append(
+                CriticalProximity(
+                    critical=watched.critical,
+                    order_label=watched.label,
+                    required_margin_pct=watched.required_pct(speed),
+                    actual_margin_pct=actual_margin_pct(speed, c),
+                    side="below" if c <= speed else "above",
+                )
+            )
+        return tuple(out)
+
+    def _reset_tracks(self) -> None:
+        for i in range(len(self._tracks)):
+            self._tracks[i] = _BandTrack()
+
+    def _proximity_wants(
+        self,
+        stamp: int,
+        speed: float,
+        acceleration: float,
+        proximities: tuple[CriticalProximity, ...],
+        wants: dict[tuple[str, ...], _Want],
+    ) -> None:
+        mon = self._mon
+        for watched, prox, track in zip(self.watched_criticals, proximities, self._tracks):
+            if not watched.needs_margin:
+                continue
+            critical = watched.critical
+            c = critical.speed_rad_s
+            margin, required = prox.actual_margin_pct, prox.required_margin_pct
+            hyst = mon.hysteresis_pct if track.band > Level.OK else 0.0
+            in_error = margin < required + (mon.hysteresis_pct if track.band == Level.ERROR else 0.0)
+            in_warn = margin < required + mon.early_warning_band_pct + hyst
+            side = "low" if speed < c else "high"
+            previous = track.band
+            band = Level.ERROR if in_error else (Level.WARN if in_warn else Level.OK)
+            if previous == Level.OK and band > Level.OK:
+                track.warn_since_ns = stamp
+                track.entry_side = side
+                track.error_time_ns = 0
+            if band == Level.ERROR and track.error_since_ns is None:
+                track.error_since_ns = stamp
+            if band != Level.ERROR and track.error_since_ns is not None:
+                track.error_time_ns += stamp - track.error_since_ns
+                track.error_since_ns = None
+            key = ("proximity", str(watched.index))
+            where = (
+                f"{watched.label} critical {c:.1f} rad/s ({_rpm(c):.0f} rpm, branch {critical.branch},"
+                f" {critical.whirl.value}, AF {watched.amplification_factor:.1f})"
+            )
+            if band == Level.OK and previous > Level.OK and track.warn_since_ns is not None:
+                if side != track.entry_side:
+                    error_s = track.error_time_ns / NS
+                    band_s = (stamp - track.warn_since_ns) / NS
+                    direction = "run-up" if side == "high" else "run-down"
+                    wants[("transit", str(watched.index), str(stamp))] = _Want(
+                        Concern.PROXIMITY,
+                        "CRITICAL_TRANSIT",
+                        Level.OK,
+                        f"{direction} through {where}: {band_s:.1f} s inside the warning band,"
+                        f" {error_s:.1f} s inside the required margin",
+                        critical=critical,
+                        margin_pct=margin,
+                        required_margin_pct=required,
+                        dwell_s=band_s,
+                    )
+                track.warn_since_ns = None
+                track.entry_side = ""
+            track.band = band
+            dwell_s = (stamp - track.warn_since_ns) / NS if track.warn_since_ns is not None else 0.0
+            moving = "run-up" if acceleration > 0 else "run-down"
+            if band == Level.ERROR:
+                if dwell_s > mon.dwell_limit_s:
+                    code, text = "CRITICAL_DWELL", f"dwelling {dwell_s:.1f} s (limit {mon.dwell_limit_s:g} s) near"
+                else:
+                    code, text = "CRITICAL_PROXIMITY", f"inside the required margin ({moving}) of"
+                wants[key] = _Want(
+                    Concern.PROXIMITY,
+                    code,
+                    Level.ERROR,
+                    f"{text} {where}: margin {margin:.1f} % < required {required:.1f} %",
+                    critical=critical,
+                    margin_pct=margin,
+                    required_margin_pct=required,
+                    dwell_s=dwell_s,
+                )
+            elif band == Level.WARN:
+                escalate = dwell_s > mon.dwell_limit_s
+                wants[key] = _Want(
+                    Concern.PROXIMITY,
+                    "CRITICAL_DWELL" if escalate else "CRITICAL_NEAR",
+                    Level.ERROR if escalate else Level.WARN,
+                    (
+                        f"dwelling {dwell_s:.1f} s (limit {mon.dwell_limit_s:g} s) in the warning band of"
+                        if escalate
+                        else "approaching"
+                    )
+                    + f" {where}: margin {margin:.1f} %, required {required:.1f} %",
+                    critical=critical,
+                    margin_pct=margin,
+                    required_margin_pct=required,
+                    dwell_s=dwell_s,
+                )
+            else:
+                ttc = self._time_to_band(speed, acceleration, watched)
+                if ttc is not None and ttc <= mon.prediction_horizon_s:
+                    wants[key] = _Want(
+                        Concern.PROXIMITY,
+                        "CRITICAL_APPROACH",
+                        Level.WARN,
+                        f"{moving} predicted to reach the required margin of {where} in {ttc:.1f} s",
+                        critical=critical,
+                        margin_pct=margin,
+                        required_margin_pct=required,
+                        time_to_critical_s=ttc,
+                    )
+
+    @staticmethod
+    def _time_to_band(speed: float, acceleration: float, watched: WatchedCritical) -> float | None:
+        """Time for the speed trend to reach the critical's ERROR band, if it is heading there."""
+        low, high = watched.error_band_rad_s()
+        if acceleration > 0.0 and speed < low:
+            return (low - speed) / acceleration
+        if acceleration < 0.0 and speed > high:
+            return (speed - high) / -acceleration
+        return None
+
+    def _stability_wants(
+        self, speed: float, solution: ModalSolution, wants: dict[tuple[str, ...], _Want]
+    ) -> tuple[float, tuple[ModeView, ...]]:
+        mon = self._mon
+        modes = solution.modes
+        views = []
+        for mode in modes:
+            best_order, best_sep = math.nan, math.inf
+            for watched in mon.watched_orders:
+                line = watched.order * speed
+                sep = abs(mode.frequency_rad_s - line) / line * 100.0
+                if sep < best_sep:
+                    best_order, best_sep = watched.order, sep
+            views.append(ModeView(mode, best_order, best_sep))
+        views.sort(key=lambda v: (v.order_separation_pct, v.mode.frequency_rad_s))
+        nearest = tuple(views[: mon.nearest_modes])
+        if not modes:
+            return math.nan, nearest
+        least = min(modes, key=lambda m: (m.log_decrement, m.frequency_rad_s))
+        if least.log_decrement < 0.0:
+            wants[("stability", "unstable")] = _Want(
+                Concern.STABILITY,
+                "UNSTABLE",
+                Level.ERROR,
+                f"unstable {least.whirl.value} mode {least.frequency_rad_s:.1f} rad/s (branch {least.branch}):"
+                f" log decrement {least.log_decrement:.3f} < 0",
+                mode=least,
+            )
+        onset = self.campbell.instability_onset_rad_s
+        if (
+            onset is not None
+            and math.isfinite(onset)
+            and speed < onset <= speed * (1 + mon.stability_onset_margin_pct / 100)
+        ):
+            wants[("stability", "onset")] = _Want(
+                Concern.STABILITY,
+                "INSTABILITY_ONSET_NEAR",
+                Level.WARN,
+                f"onset of instability at {onset:.1f} rad/s ({_rpm(onset):.0f} rpm) is"
+                f" {(onset - speed) / speed * 100:.1f} % above the running speed",
+                margin_pct=(onset - speed) / speed * 100.0,
+                required_margin_pct=mon.stability_onset_margin_pct,
+            )
+        excitable = [
+            v.mode for v in views if v.mode.whirl == Whirl.FORWARD and v.order_separation_pct <= mon.excitation_band_pct
+        ]
+        if excitable:
+            weakest = min(excitable, key=lambda m: (m.log_decrement, m.frequency_rad_s))
+            if 0.0 <= weakest.log_decrement < mon.min_log_decrement:
+                wants[("stability", "low_damping")] = _Want(
+                    Concern.STABILITY,
+                    "LOW_DAMPING",
+                    Level.WARN,
+                    f"forward mode {weakest.frequency_rad_s:.1f} rad/s (branch {weakest.branch}) near a watched"
+                    f" order line has log decrement {weakest.log_decrement:.3f} < {mon.min_log_decrement:g}",
+                    mode=weakest,
+                )
+        return float(least.log_decrement), nearest
+
+    def _reconcile(self, stamp: int, speed: float, wants: dict[tuple[str, ...], _Want]) -> list[Alert]:
+        """Turn wanted alerts into events: raise at once, lower only after the debounce time."""
+        events = [_alert_of(w, stamp, speed, active=False) for k, w in wants.items() if k[0] == "transit"]
+        debounce_ns = int(self._mon.debounce_s * NS)
+        keys = [k for k in self._active if k != ("input", "stale")]
+        keys += [k for k in wants if k not in self._active and k[0] != "transit"]
+        for key in keys:
+            current = self._active.get(key)
+            want = wants.get(key)
+            want_level = want.level if want is not None else Level.OK
+            current_level = current.level if current is not None else Level.OK
+            raise_now = want is not None and (
+                current is None
+                or want_level > current_level
+                or (want_level == current_level and want.code != current.code)
+            )
+            if raise_now:
+                alert = _alert_of(want, stamp, speed, active=True)  # type: ignore[arg-type]
+                self._active[key] = alert
+                self._pending_lower.pop(key, None)
+                events.append(alert)
+            elif want_level < current_level:
+                since = self._pending_lower.setdefault(key, stamp)
+                if stamp - since >= debounce_ns:
+                    self._pending_lower.pop(key, None)
+                    if want is not None:
+                        alert = _alert_of(want, stamp, speed, active=True)
+                        self._active[key] = alert
+                    else:
+                        alert = _cleared(self._active.pop(key), stamp, "cleared")
+                    events.append(alert)
+            else:
+                self._pending_lower.pop(key, None)
+        return events
+
+
+def _alert_of(want: _Want, stamp: int, speed: float, *, active: bool) -> Alert:
+    return Alert(
+        stamp_ns=stamp,
+        concern=want.concern,
+        code=want.code,
+        level=want.level,
+        active=active,
+        message=want.message,
+        speed_rad_s=speed,
+        critical=want.critical,
+        mode=want.mode,
+        margin_pct=want.margin_pct,
+        required_margin_pct=want.required_margin_pct,
+        time_to_critical_s=want.time_to_critical_s,
+        dwell_s=want.dwell_s,
+    )
+
+
+def _cleared(alert: Alert, stamp: int, why: str) -> Alert:
+    return Alert(
+        stamp_ns=stamp,
+        concern=alert.concern,
+        code=alert.code,
+        level=Level.OK,
+        active=False,
+        message=f"{why}: {alert.message}",
+        speed_rad_s=alert.speed_rad_s,
+        critical=alert.critical,
+        mode=alert.mode,
+        margin_pct=alert.margin_pct,
+        required_margin_pct=alert.required_margin_pct,
+        time_to_critical_s=alert.time_to_critical_s,
+        dwell_s=alert.dwell_s,
+    )
+
+
+def _label_of(order: float, watched: tuple[WatchedOrder, ...]) -> str | None:
+    for w in watched:
+        if abs(w.order - order) <= ORDER_TOLERANCE * max(1.0, w.order):
+            return w.label
+    return None
+
+
+def _nan_if_none(value: float | None) -> float:
+    return math.nan if value is None else float(value)
