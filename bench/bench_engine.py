@@ -16,9 +16,9 @@ import scipy.linalg
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import summary_us  # noqa: E402
-from rotor_monitor.config import default_config_path, load_config  # noqa: E402
-from rotor_monitor.engine.engine import MonitorEngine  # noqa: E402
+from bench.common import summary_us
+from rotor_monitor.config import default_config_path, load_config
+from rotor_monitor.engine.engine import MonitorEngine
 
 
 def main(argv: list[str] | None = None) -> int:
