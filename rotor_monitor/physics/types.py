@@ -27,6 +27,7 @@ class Whirl(str, Enum):
     MIXED = "mixed"  # some nodes whirl forward, others backward
     DEGENERATE = "degenerate"  # repeated root (isotropic support at rest): sense is not defined
     REAL = "real"  # overdamped real root: no whirl at all
+    PLANAR = "planar"  # straight-line orbit at every node (e.g. anisotropic support at rest)
 
 
 @dataclass(frozen=True)

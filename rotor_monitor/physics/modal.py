@@ -1,0 +1,177 @@
+"""From eigenvalues and eigenvectors of the state matrix to classified whirl modes.
+
+Whirl sense. For a root lambda = sigma + i omega (omega > 0) with shape x = X e^{lambda t},
+y = Y e^{lambda t} at a node, the physical orbit is the real part. Writing X = |X| e^{i a},
+Y = |Y| e^{i b}, the angular rate x y' - y x' equals -omega |X| |Y| sin(b - a) e^{2 sigma t}
+(the sigma terms cancel), and |X| |Y| sin(b - a) = Im(conj(X) Y). So the orbit turns from +x
+towards +y (forward, with the spin) exactly when Im(conj(X) Y) < 0: e.g. x = cos wt, y = sin wt
+has Y = -i X. The normalised value s = 2 Im(conj(X) Y) / (|X|^2 + |Y|^2) is -1 for a circular
+forward orbit, +1 for a circular backward one and 0 for a straight line.
+
+Repeated roots (isotropic support at rest, or any symmetric case where forward and backward
+coincide) have eigenvectors that are arbitrary combinations of the pair: their sense is decided
+by round-off, so they are labelled DEGENERATE. Straight-line orbits at every significant node
+(anisotropic support without gyroscopic coupling) are labelled PLANAR for the same reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl
+
+#: Two roots count as repeated when |lambda_i - lambda_j| <= this times |lambda_i|.
+DEGENERATE_RTOL = 1e-6
+#: Nodes whose orbit amplitude is below this fraction of the largest are ignored for whirl.
+NEGLIGIBLE_AMPLITUDE = 1e-3
+#: |s| below this is a straight-line orbit (no sense).
+PLANAR_TOL = 1e-6
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
+    """Modal assurance criterion |a^H b|^2 / ((a^H a)(b^H b)) of complex shapes, in [0, 1].
+
+    Vectors give a float; matrices (n, k) and (n, m) of column shapes give the (k, m) table.
+    """
+    a = np.asarray(a)
+    b = np.asarray(b)
+    num = np.abs(np.conj(a).T @ b) ** 2
+    na = np.real(np.sum(np.conj(a) * a, axis=0))
+    nb = np.real(np.sum(np.conj(b) * b, axis=0))
+    den = np.multiply.outer(na, nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    if out.ndim == 0:
+        return float(out)
+    return out
+
+
+def normalise_eigenvectors(vectors: np.ndarray, n_dof: int) -> np.ndarray:
+    """Scale each column so its displacement part has unit 2-norm and its largest translation
+    (x or y at some node) is real and positive. Deterministic; works in place on ``vectors``."""
+    disp = vectors[:n_dof]
+    trans = disp.reshape(n_dof // 4, 4, -1)[:, :2, :].reshape(-1, disp.shape[1])
+    mag2 = trans.real**2 + trans.imag**2
+    idx = np.argmax(mag2, axis=0)
+    cols = np.arange(disp.shape[1])
+    ref = trans[idx, cols]
+    denom = np.sqrt(mag2[idx, cols]) * np.linalg.norm(disp, axis=0)
+    if not np.all(denom > 0):  # no translation at all (pure tilt) or a zero column: unit phase
+        ref = np.where(denom > 0, ref, 1.0)
+        denom = np.where(denom > 0, denom, np.maximum(np.linalg.norm(disp, axis=0), 1e-300))
+    # conj(ref) ref is exactly real in IEEE arithmetic, so the reference entry comes out real.
+    vectors *= np.conj(ref) / denom
+    return vectors
+
+
+def whirl_of_shapes(shapes: np.ndarray, unit_norm: bool = False) -> list[Whirl]:
+    """Whirl sense of displacement shapes (n_dof, k) of roots with Im(lambda) > 0.
+
+    Per node s = 2 Im(conj(X) Y) / (|X|^2 + |Y|^2); nodes below NEGLIGIBLE_AMPLITUDE of the largest
+    orbit are ignored, |s| < PLANAR_TOL decides nothing. A shape without any translation (pure tilt)
+    is judged by the orbit of the axis slope (dx/dz, dy/dz) = (theta_y, -theta_x) instead.
+    ``unit_norm`` says the columns already have unit 2-norm (as :func:`normalise_eigenvectors` leaves them).
+    """
+    x, y = shapes[0::4], shapes[1::4]
+    xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
+    amp = xr * xr + xi * xi + yr * yr + yi * yi
+    peak = amp.max(axis=0)
+    if unit_norm:
+        tilt = peak <= 1e-24
+    else:
+        tilt = peak <= 1e-24 * np.linalg.norm(shapes, axis=0) ** 2
+    if np.any(tilt):
+        x = np.where(tilt, shapes[3::4], x)
+        y = np.where(tilt, -shapes[2::4], y)
+        xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
+        amp = xr * xr + xi * xi + yr * yr + yi * yi
+        peak = amp.max(axis=0)
+    cross2 = 2.0 * (xr * yi - xi * yr)  # 2 Im(conj(X) Y)
+    significant = amp > (NEGLIGIBLE_AMPLITUDE**2) * peak
+    limit = PLANAR_TOL * amp
+    fwd = np.any(significant & (cross2 < -limit), axis=0)
+    bwd = np.any(significant & (cross2 > limit), axis=0)
+    code = fwd + 2 * bwd
+    return [_WHIRL_CODES[c] for c in code.tolist()]
+
+
+_WHIRL_CODES = (Whirl.PLANAR, Whirl.FORWARD, Whirl.BACKWARD, Whirl.MIXED)  # by fwd + 2 bwd
+
+
+def classify(
+    speed_rad_s: float,
+    eigenvalues: np.ndarray,
+    eigenvectors: np.ndarray,
+    n_dof: int,
+    bearings: Sequence[BearingCoefficients] = (),
+) -> ModalSolution:
+    """Sort, normalise and classify a full eigen-solution of the 2n x 2n state matrix.
+
+    Eigenvalues are ordered by |Im|, then Im > 0 first, then Re. Complex roots with Im > 0 become
+    ``modes`` (sorted by frequency), real roots ``overdamped`` (Whirl.REAL); the Im < 0 partners
+    stay in the arrays only.
+    """
+    eigenvalues = np.asarray(eigenvalues, dtype=complex)  # numpy returns real arrays when all roots are
+    order = np.lexsort((eigenvalues.real, -eigenvalues.imag, np.abs(eigenvalues.imag)))
+    values = eigenvalues[order]
+    vectors = normalise_eigenvectors(np.asarray(eigenvectors, dtype=complex)[:, order], n_dof)
+    values.setflags(write=False)
+    vectors.setflags(write=False)
+
+    re, im = values.real, values.imag
+    absval = np.abs(values)
+    zeta = np.divide(-re, absval, out=np.zeros_like(re), where=absval > 0)
+    logdec = np.divide(-2.0 * np.pi * re, np.abs(im), out=np.full_like(re, np.inf), where=im != 0)
+
+    pos = np.flatnonzero(im > 0)
+    real_idx = np.flatnonzero(im == 0)
+
+    whirls = whirl_of_shapes(vectors[:n_dof, pos], unit_norm=True) if pos.size else []
+    if pos.size > 1:
+        lam = values[pos]
+        close = np.abs(np.diff(lam)) <= DEGENERATE_RTOL * absval[pos][1:]
+        if close.any():
+            degenerate = np.zeros(pos.size, dtype=bool)
+            degenerate[1:] |= close
+            degenerate[:-1] |= close
+            for k in np.flatnonzero(degenerate).tolist():
+                whirls[k] = Whirl.DEGENERATE
+
+    modes = tuple(
+        map(
+            _mode,
+            pos.tolist(),
+            values[pos].tolist(),
+            im[pos].tolist(),
+            zeta[pos].tolist(),
+            logdec[pos].tolist(),
+            whirls,
+        )
+    )
+    overdamped = tuple(
+        _mode(i, v, 0.0, z, d, Whirl.REAL)
+        for i, v, z, d in zip(
+            real_idx.tolist(), values[real_idx].tolist(), zeta[real_idx].tolist(), logdec[real_idx].tolist()
+        )
+    )
+    return ModalSolution(float(speed_rad_s), values, vectors, modes, overdamped, tuple(bearings))
+
+
+def _mode(index: int, eigenvalue: complex, frequency: float, zeta: float, logdec: float, whirl: Whirl) -> Mode:  # noqa: PLR0917
+    """Mode(index, eigenvalue, frequency, zeta, logdec, whirl) without the frozen-dataclass __init__.
+
+    Same object as the constructor gives (fields set in the instance dict, branch -1), about three
+    times faster; it matters because a solve builds ~25 of them per speed point.
+    """
+    mode = object.__new__(Mode)
+    d = mode.__dict__
+    d["index"] = index
+    d["eigenvalue"] = complex(eigenvalue)
+    d["frequency_rad_s"] = frequency
+    d["damping_ratio"] = zeta
+    d["log_decrement"] = logdec
+    d["whirl"] = whirl
+    d["branch"] = -1
+    return mode

@@ -1,0 +1,315 @@
+"""Finite-element rotor: assembly once, bearings per speed, state matrix and eigen-solution.
+
+M, G and the shaft stiffness K are assembled once (read-only). Per speed only the bearings'
+2x2 blocks (on the x, y DoFs of their nodes) change, so the state matrix (the paper's eq. 6)
+
+    A = [[0, I], [-M^-1 K, -M^-1 (C + Omega G)]]
+
+is built from precomputed M^-1 K_shaft and M^-1 G plus the bearing blocks through the
+corresponding columns of M^-1, with no Python loop over DoFs.
+
+Static bearing loads come from the finite-element statics: gravity along -y (consistent load
+vector of the shaft, disc weights), supports pinned in x and y at the bearing nodes, reactions
+solved from the full stiffness matrix (statically indeterminate rotors with more than two bearings
+included). The load reported is the force of the journal on the bearing, so gravity gives (0, -W).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+import scipy.linalg
+
+from rotor_monitor.errors import ConfigError
+from rotor_monitor.physics.elements import DiscElement, ShaftElement
+from rotor_monitor.physics.modal import classify
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution
+
+DOF_PER_NODE = 4
+
+
+class Bearing(Protocol):
+    """What the rotor needs of a bearing (see rotor_monitor.physics.bearings)."""
+
+    node: int
+    model: str
+
+    def coefficients(self, speed_rad_s: float, static_load_n: np.ndarray) -> BearingCoefficients: ...
+
+    def min_speed_rad_s(self, static_load_n: np.ndarray) -> float: ...
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def static_support_reactions_n(stiffness: np.ndarray, load: np.ndarray, support_nodes: Sequence[int]) -> np.ndarray:
+    """Forces (n_supports, 2) that pinned x, y supports at ``support_nodes`` exert on the structure.
+
+    Solves K_uu u_u = F_u with the supported translations held at zero, then R = K_su u_u - F_s.
+    Raises ValueError when the supports leave a mechanism: a connected beam needs pins at two
+    distinct nodes to hold both its translation and its tilt in each plane.
+    """
+    n = stiffness.shape[0]
+    if len(set(support_nodes)) < 2:
+        raise ValueError("a beam pinned at fewer than two nodes is a mechanism: it cannot carry its weight")
+    fixed = np.array([DOF_PER_NODE * node + k for node in support_nodes for k in (0, 1)], dtype=int)
+    free = np.setdiff1d(np.arange(n), fixed)
+    k_uu = stiffness[np.ix_(free, free)]
+    u = scipy.linalg.solve(k_uu, load[free], assume_a="pos")
+    reactions = stiffness[np.ix_(fixed, free)] @ u - load[fixed]
+    return reactions.reshape(len(support_nodes), 2)
+
+
+class RotorModel:
+    """A rotor of shaft elements (node i to i+1, left to right), rigid discs and bearings."""
+
+    def __init__(
+        self,
+        shaft_elements: Sequence[ShaftElement],
+        discs: Sequence[DiscElement] = (),
+        bearings: Sequence[Bearing] = (),
+        *,
+        gravity_m_s2: float = 9.81,
+        extra_static_loads_n: Sequence[Sequence[float]] | None = None,
+        name: str = "",
+    ) -> None:
+        if not shaft_elements:
+            raise ValueError("a rotor needs at least one shaft element")
+        self.name = name
+        self.shaft_elements = tuple(shaft_elements)
+        self.discs = tuple(discs)
+        self._bearings = tuple(bearings)
+        self.gravity_m_s2 = float(gravity_m_s2)
+        nodes = len(self.shaft_elements) + 1
+        self._node_count = nodes
+        n = DOF_PER_NODE * nodes
+        self._n = n
+        for d in self.discs:
+            if not 0 <= d.node < nodes:
+                raise ValueError(f"disc node {d.node} outside the shaft's nodes 0..{nodes - 1}")
+        seen: set[int] = set()
+        for b in self._bearings:
+            if not 0 <= b.node < nodes:
+                raise ValueError(f"bearing node {b.node} outside the shaft's nodes 0..{nodes - 1}")
+            if b.node in seen:
+                raise ValueError(f"two bearings at node {b.node}")
+            seen.add(b.node)
+
+        M = np.zeros((n, n))
+        K = np.zeros((n, n))
+        G = np.zeros((n, n))
+        F = np.zeros(n)
+        for i, e in enumerate(self.shaft_elements):
+            s = slice(DOF_PER_NODE * i, DOF_PER_NODE * (i + 2))
+            M[s, s] += e.M()
+            K[s, s] += e.K()
+            G[s, s] += e.G()
+            F[s] += e.gravity_load_n(self.gravity_m_s2)
+        for d in self.discs:
+            s = slice(DOF_PER_NODE * d.node, DOF_PER_NODE * (d.node + 1))
+            M[s, s] += d.M()
+            K[s, s] += d.K()
+            G[s, s] += d.G()
+            F[s] += d.gravity_load_n(self.gravity_m_s2)
+        self._M = _readonly(M)
+        self._K = _readonly(K)
+        self._G = _readonly(G)
+        self._gravity_load = _readonly(F)
+
+        # Precomputed products for the state matrix.
+        m_inv = np.linalg.inv(M)
+        self._m_inv = _readonly(m_inv)
+        bdofs = np.array([DOF_PER_NODE * b.node + k for b in self._bearings for k in (0, 1)], dtype=int)
+        self._bearing_dofs = _readonly(bdofs)
+        self._m_inv_b = _readonly(np.ascontiguousarray(m_inv[:, bdofs]))  # (n, 2 nb)
+        first = np.array([DOF_PER_NODE * b.node for b in self._bearings], dtype=int)
+        self._bearing_cols = _readonly(np.stack([first, first + n], axis=1).reshape(-1, 2))  # x of K, x of C
+        base = np.zeros((2 * n, 2 * n))
+        base[:n, n:] = np.eye(n)
+        base[n:, :n] = -(m_inv @ K)
+        self._state_base = _readonly(base)
+        self._m_inv_g = _readonly(m_inv @ G)
+
+        # Statics, once.
+        nb = len(self._bearings)
+        loads = np.zeros((nb, 2))
+        if nb:
+            try:
+                reactions = static_support_reactions_n(K, F, [b.node for b in self._bearings])
+            except ValueError as exc:
+                raise ConfigError(
+                    "rotor.bearings", f"<{nb} bearing(s)>", f"supports that carry the rotor ({exc})"
+                ) from None
+            loads = -reactions
+        if extra_static_loads_n is not None:
+            extra = np.asarray(extra_static_loads_n, dtype=float).reshape(nb, 2)
+            loads = loads + extra
+        self._static_loads = _readonly(loads)
+        self._static_rows = tuple(_readonly(loads[i].copy()) for i in range(nb))
+
+    # ----------------------------------------------------------------- construction
+
+    @classmethod
+    def from_config(cls, rotor_cfg: object, bearings: Sequence[Bearing] | None = None) -> RotorModel:
+        """Build from a :class:`rotor_monitor.config.RotorConfig` (bearings via ``make_bearing``)."""
+        shaft = rotor_cfg.shaft  # type: ignore[attr-defined]
+        elements = [
+            ShaftElement(
+                e.length_m, e.outer_diameter_m, e.inner_diameter_m, shaft.youngs_modulus_pa, shaft.density_kg_m3
+            )
+            for e in shaft.elements
+        ]
+        discs = [
+            DiscElement(d.node, d.mass_kg, d.diametral_inertia_kg_m2, d.polar_inertia_kg_m2)
+            for d in rotor_cfg.discs  # type: ignore[attr-defined]
+        ]
+        cfg_bearings = rotor_cfg.bearings  # type: ignore[attr-defined]
+        if bearings is None:
+            from rotor_monitor.physics.bearings import make_bearing
+
+            bearings = [make_bearing(b) for b in cfg_bearings]
+        extra = [tuple(getattr(b, "extra_static_load_n", (0.0, 0.0))) for b in cfg_bearings]
+        return cls(
+            elements,
+            discs,
+            bearings,
+            gravity_m_s2=rotor_cfg.gravity_m_s2,  # type: ignore[attr-defined]
+            extra_static_loads_n=extra,
+            name=rotor_cfg.name,  # type: ignore[attr-defined]
+        )
+
+    # ----------------------------------------------------------------- properties
+
+    @property
+    def n_dof(self) -> int:
+        return self._n
+
+    @property
+    def node_count(self) -> int:
+        return self._node_count
+
+    @property
+    def bearings(self) -> tuple[Bearing, ...]:
+        return self._bearings
+
+    @property
+    def M(self) -> np.ndarray:
+        """Mass matrix (read-only)."""
+        return self._M
+
+    @property
+    def K_shaft(self) -> np.ndarray:
+        """Shaft (and disc) stiffness without bearings (read-only)."""
+        return self._K
+
+    @property
+    def G(self) -> np.ndarray:
+        """Gyroscopic matrix per rad/s of spin (read-only, skew)."""
+        return self._G
+
+    @property
+    def gravity_load_n(self) -> np.ndarray:
+        """Consistent gravity load vector (n_dof,), N and N m."""
+        return self._gravity_load
+
+    @property
+    def total_weight_n(self) -> float:
+        return -float(self._gravity_load[1::DOF_PER_NODE].sum())
+
+    def static_bearing_loads_n(self) -> np.ndarray:
+        """(n_bearings, 2): force of the journal on each bearing (x, y), N, in bearing order."""
+        return self._static_loads
+
+    # ----------------------------------------------------------------- per speed
+
+    def bearing_coefficients(self, speed_rad_s: float) -> tuple[BearingCoefficients, ...]:
+        """Linearised coefficients of every bearing at this speed (ModelNotApplicable from a bearing)."""
+        return tuple(b.coefficients(speed_rad_s, load) for b, load in zip(self._bearings, self._static_rows))
+
+    def min_speed_rad_s(self) -> float:
+        """Lowest speed at which every bearing model applies (max over the bearings)."""
+        speeds = [b.min_speed_rad_s(load) for b, load in zip(self._bearings, self._static_rows)]
+        return float(max(speeds)) if speeds else 0.0
+
+    def _bearing_blocks(self, coefficients: Sequence[BearingCoefficients]) -> tuple[np.ndarray, np.ndarray]:
+        """Block-diagonal (2 nb x 2 nb) bearing stiffness and damping on the bearing DoFs."""
+        nb = len(self._bearings)
+        if len(coefficients) != nb:
+            raise ValueError(f"{len(coefficients)} bearing coefficient sets for {nb} bearings")
+        kb = np.zeros((2 * nb, 2 * nb))
+        cb = np.zeros((2 * nb, 2 * nb))
+        for i, c in enumerate(coefficients):
+            kb[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = c.stiffness_n_m
+            cb[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = c.damping_n_s_m
+        return kb, cb
+
+    def _bearing_rows(self, coefficients: Sequence[BearingCoefficients]) -> np.ndarray:
+        """(2 nb, 2 n): row block [K_b S | C_b S] that M^-1 columns turn into the state-matrix update."""
+        nb = len(self._bearings)
+        if len(coefficients) != nb:
+            raise ValueError(f"{len(coefficients)} bearing coefficient sets for {nb} bearings")
+        w = np.zeros((2 * nb, 2 * self._n))
+        cols = self._bearing_cols
+        for i, c in enumerate(coefficients):
+            w[2 * i : 2 * i + 2, cols[i, 0] : cols[i, 0] + 2] = c.stiffness_n_m
+            w[2 * i : 2 * i + 2, cols[i, 1] : cols[i, 1] + 2] = c.damping_n_s_m
+        return w
+
+    def matrices(
+        self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, G, K) with the bearings at this speed; the equation is M q'' + (C + Omega G) q' + K q = f."""
+        if coefficients is None:
+            coefficients = self.bearing_coefficients(speed_rad_s)
+        kb, cb = self._bearing_blocks(coefficients)
+        d = self._bearing_dofs
+        K = self._K.copy()
+        C = np.zeros_like(K)
+        K[np.ix_(d, d)] += kb
+        C[np.ix_(d, d)] += cb
+        return self._M, C, self._G, K
+
+    def _state(self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients]) -> np.ndarray:
+        n = self._n
+        w = self._bearing_rows(coefficients)
+        a = self._state_base.copy()
+        lower = a[n:]
+        np.multiply(self._m_inv_g, -float(speed_rad_s), out=lower[:, n:])
+        if w.size:
+            lower -= self._m_inv_b @ w
+        return a
+
+    def state_matrix(self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients] | None = None) -> np.ndarray:
+        """First-order form (2n x 2n) of the paper's eq. 6, state [q, q']."""
+        if coefficients is None:
+            coefficients = self.bearing_coefficients(speed_rad_s)
+        return self._state(speed_rad_s, coefficients)
+
+    def solve(self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients] | None = None) -> ModalSolution:
+        """All 2n eigenvalues and eigenvectors at this speed, classified into modes."""
+        if coefficients is None:
+            coefficients = self.bearing_coefficients(speed_rad_s)
+        coefficients = tuple(coefficients)
+        a = self._state(speed_rad_s, coefficients)
+        values, vectors = np.linalg.eig(a)
+        return classify(float(speed_rad_s), values, vectors, self._n, coefficients)
+
+
+def eigenvalues_quadratic(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Eigenvalues of (lambda^2 M + lambda C + K) q = 0 from the generalized linear pencil.
+
+    Independent check of the state matrix: the first companion form A z = lambda B z with
+    A = [[0, I], [-K, -C]], B = [[I, 0], [0, M]] solved by scipy.linalg.eig (QZ), no M^-1.
+    """
+    n = M.shape[0]
+    eye = np.eye(n)
+    a = np.block([[np.zeros((n, n)), eye], [-K, -C]])
+    b = np.block([[eye, np.zeros((n, n))], [np.zeros((n, n)), M]])
+    return scipy.linalg.eigvals(a, b)
+
+
+__all__ = ["DOF_PER_NODE", "Bearing", "RotorModel", "eigenvalues_quadratic", "static_support_reactions_n"]
