@@ -51,11 +51,11 @@ def ramp(
 ) -> Iterator[tuple[int, float]]:
     """Linear speed ramp sampled at rate_hz: (stamp_ns, speed_rad_s) pairs, optional Gaussian noise."""
     rng = np.random.default_rng(seed)
-    n = int(round((t1_s - t0_s) * rate_hz))
+    n = round((t1_s - t0_s) * rate_hz)
     for i in range(n):
         t = t0_s + i / rate_hz
         w = w0 + (w1 - w0) * (t - t0_s) / (t1_s - t0_s)
-        yield int(round(t * 1e9)), float(w + (rng.normal(0.0, noise) if noise else 0.0))
+        yield round(t * 1e9), float(w + (rng.normal(0.0, noise) if noise else 0.0))
 
 
 def chain(*parts: Iterable[tuple[int, float]]) -> list[tuple[int, float]]:

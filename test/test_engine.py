@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import itertools
 import math
 import pickle
 
@@ -101,9 +102,7 @@ def test_run_up_through_critical_gives_warn_error_transit_ok(beam_engine: Monito
     assert transits[0].dwell_s > 0
     assert codes.index(("CRITICAL_PROXIMITY", Level.ERROR)) < codes.index(("CRITICAL_TRANSIT", Level.OK))
     # the ERROR lasts until the margin exceeds required + hysteresis, plus the debounce time
-    leave = next(
-        e for e in key_events if e.stamp_ns > first_error.stamp_ns and e.level < Level.ERROR
-    )
+    leave = next(e for e in key_events if e.stamp_ns > first_error.stamp_ns and e.level < Level.ERROR)
     assert leave.speed_rad_s > high
     assert states[-1].level == Level.OK
     assert states[-1].active_alerts == ()
@@ -130,16 +129,14 @@ def _hover(engine: MonitorEngine, noise: float) -> int:
     samples = chain(ramp(0.0, 1.0, low, low), ramp(1.0, 9.0, low, low, noise=noise, seed=7))
     results = run(engine, samples)
     levels = [e.level for e in events_of(results, Concern.PROXIMITY) if e.critical == watched.critical]
-    return sum(1 for a, b in zip(levels, levels[1:]) if a != b)
+    return sum(1 for a, b in itertools.pairwise(levels) if a != b)
 
 
 def test_hover_on_boundary_does_not_chatter(beam_engine: MonitorEngine) -> None:
     assert _hover(fresh(beam_engine), noise=1.0) <= 1
     # the same signal without hysteresis, debounce and filter chatters: the test can fail
     bare = MonitorEngine(
-        pinned_beam_config(
-            monitor="monitor: {hysteresis_pct: 0.0, debounce_s: 0.0, speed_filter_time_constant_s: 0.0}"
-        )
+        pinned_beam_config(monitor="monitor: {hysteresis_pct: 0.0, debounce_s: 0.0, speed_filter_time_constant_s: 0.0}")
     )
     assert _hover(bare, noise=1.0) > 10
 
@@ -246,7 +243,8 @@ def test_default_rotor_standstill_and_slow_roll_are_normal(default_config_path) 
     # with eccentricity allowed up to 0.95 the film carries the load from a fraction of 1 rad/s;
     # at 0.7 (a stricter user choice) slow roll is a band of several rad/s
     text = default_config_path.read_text().replace(
-        "      extra_static_load_n: [0.0, 0.0]\n", "      extra_static_load_n: [0.0, 0.0]\n      max_eccentricity_ratio: 0.7\n"
+        "      extra_static_load_n: [0.0, 0.0]\n",
+        "      extra_static_load_n: [0.0, 0.0]\n      max_eccentricity_ratio: 0.7\n",
     )
     engine = MonitorEngine(parse_config_text(text, "strict.yaml"))
     assert engine.min_model_speed_rad_s > 2.0
@@ -314,3 +312,21 @@ def test_ordered_streams_give_valid_levels(beam_engine: MonitorEngine, samples) 
         if isinstance(result, MonitorState):
             assert result.level == max(result.levels.values())
             assert all(math.isfinite(result.speed_filtered_rad_s) for _ in [0])
+
+
+def test_default_rotor_onset_of_instability_just_above_range(default_engine: MonitorEngine) -> None:
+    """The default rotor is stable over 10-300 rad/s (as the paper says) but its bending mode whips near 340."""
+    engine = fresh(default_engine)
+    onset = engine.instability_onset_rad_s
+    assert 300.0 < onset < 400.0
+    # brute force on the exact model: the largest real part changes sign at the onset
+    assert max(engine.model.solve(onset - 0.5).eigenvalues.real) < 0.0
+    assert max(engine.model.solve(onset + 0.5).eigenvalues.real) > 0.0
+    results = run(engine, ramp(0.0, 6.0, onset * 0.85, onset * 1.03, rate_hz=20.0))
+    stab = events_of(results, Concern.STABILITY)
+    near = next(e for e in stab if e.code == "INSTABILITY_ONSET_NEAR")
+    unstable = next(e for e in stab if e.code == "UNSTABLE")
+    assert near.level == Level.WARN and unstable.level == Level.ERROR
+    assert onset / 1.1 <= near.speed_rad_s < onset / 1.1 + 1.5
+    assert onset <= unstable.speed_rad_s < onset + 1.5
+    assert unstable.mode is not None and unstable.mode.log_decrement < 0

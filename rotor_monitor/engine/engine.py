@@ -37,6 +37,7 @@ from rotor_monitor.physics.types import CriticalSpeed, ModalSolution, Mode, Whir
 
 NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
+ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
 
 
@@ -172,6 +173,7 @@ class MonitorEngine:
         orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
         speeds = np.linspace(low, high, config.analysis.campbell_points)
         self.campbell = campbell_mod.campbell(self.model.solve, speeds, tuple(orders))
+        self.instability_onset_rad_s = self._onset_near_range(high)
         self.watched_criticals = self._watch(self.campbell.critical_speeds, mon)
         self._tracks = [_BandTrack() for _ in self.watched_criticals]
         self._trend = _Trend(mon.trend_window_s)
@@ -185,6 +187,16 @@ class MonitorEngine:
         self._last_reject_ns: int | None = None
 
     # ------------------------------------------------------------------ set-up
+
+    def _onset_near_range(self, high: float) -> float:
+        """Onset of instability in the range, else in the band just above it (NaN if none)."""
+        if self.campbell.instability_onset_rad_s is not None:
+            return float(self.campbell.instability_onset_rad_s)
+        top = min(self.max_speed_rad_s, high * (1.0 + ONSET_SEARCH_ABOVE_RANGE))
+        if top <= high:
+            return math.nan
+        above = campbell_mod.campbell(self.model.solve, np.linspace(high, top, 13), ())
+        return _nan_if_none(above.instability_onset_rad_s)
 
     @staticmethod
     def _watch(criticals: tuple[CriticalSpeed, ...], mon: MonitorConfig) -> tuple[WatchedCritical, ...]:
@@ -385,7 +397,7 @@ class MonitorEngine:
             critical_below=max(below, key=lambda p: p.critical.speed_rad_s) if below else None,
             critical_above=min(above, key=lambda p: p.critical.speed_rad_s) if above else None,
             min_log_decrement=min_logdec,
-            instability_onset_rad_s=_nan_if_none(self.campbell.instability_onset_rad_s),
+            instability_onset_rad_s=self.instability_onset_rad_s,
             level=max(levels.values()),
             levels=levels,
             active_alerts=tuple(self._active.values()),
@@ -553,12 +565,8 @@ class MonitorEngine:
                 f" log decrement {least.log_decrement:.3f} < 0",
                 mode=least,
             )
-        onset = self.campbell.instability_onset_rad_s
-        if (
-            onset is not None
-            and math.isfinite(onset)
-            and speed < onset <= speed * (1 + mon.stability_onset_margin_pct / 100)
-        ):
+        onset = self.instability_onset_rad_s
+        if math.isfinite(onset) and speed < onset <= speed * (1 + mon.stability_onset_margin_pct / 100):
             wants[("stability", "onset")] = _Want(
                 Concern.STABILITY,
                 "INSTABILITY_ONSET_NEAR",
