@@ -1,0 +1,1 @@
+"""Matplotlib figures (Agg backend): bearings, Campbell diagram, session reports."""
