@@ -20,6 +20,7 @@ from rotor_monitor.errors import ConfigError
 MAX_CONFIG_BYTES = 1_000_000
 MAX_ELEMENTS = 500
 MAX_TABLE_POINTS = 10_000
+MAX_MONITOR_VALUE = 1e9  # any monitor threshold, time (s) or percentage
 
 FILM_MODELS = ("double_layer_porous_short", "plain_short")
 BEARING_MODELS = (*FILM_MODELS, "linear", "table")
@@ -265,7 +266,10 @@ class _Ctx:
         unit_txt = f" ({unit})" if unit else ""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(path, value, f"a number{unit_txt}")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer too large for a float (hundreds of digits)
+            raise self.fail(path, value, f"a finite number{unit_txt}") from None
         if not math.isfinite(number):
             raise self.fail(path, value, f"a finite number{unit_txt}")
         if positive and number <= 0.0:
@@ -527,7 +531,8 @@ def _parse_monitor(ctx: _Ctx, data: object) -> MonitorConfig:
         elif value is None and known[key].default is None:
             values[key] = None
         else:
-            values[key] = ctx.number(value, p, non_negative=True)
+            # Bounded: times become integer nanoseconds in the engine (1e9 s is 31 years).
+            values[key] = ctx.number(value, p, non_negative=True, upper=MAX_MONITOR_VALUE)
     return MonitorConfig(**values)
 
 
@@ -558,6 +563,8 @@ def parse_config_text(text: str, source: str = "<config>") -> Config:
         raise ConfigError("(file)", "<unparsable>", f"valid YAML ({detail})", source) from None
     except RecursionError:
         raise ConfigError("(file)", "<too deeply nested>", "a YAML document of sane depth", source) from None
+    except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
+        raise ConfigError("(file)", "<unparsable>", f"valid YAML ({exc})", source) from None
     if data is None:
         raise ConfigError("(file)", None, "a YAML mapping with a top-level 'rotor' key (the file is empty)", source)
     try:

@@ -30,7 +30,7 @@ from rotor_monitor.engine.state import (
     MonitorState,
     Rejection,
 )
-from rotor_monitor.errors import ModelNotApplicable
+from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.rotor import RotorModel
 from rotor_monitor.physics.types import CriticalSpeed, ModalSolution, Mode, Whirl
@@ -166,14 +166,25 @@ class MonitorEngine:
         self.config = config
         mon = config.monitor
         self._mon = mon
-        self.model = model if model is not None else RotorModel.from_config(config.rotor)
-        self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
         low, high = config.analysis.speed_range_rad_s
         self.max_speed_rad_s = mon.max_speed_rad_s if mon.max_speed_rad_s is not None else 2.0 * high
-        orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
-        speeds = np.linspace(low, high, config.analysis.campbell_points)
-        self.campbell = campbell_mod.campbell(self.model.solve, speeds, tuple(orders))
-        self.instability_onset_rad_s = self._onset_near_range(high)
+        try:
+            self.model = model if model is not None else RotorModel.from_config(config.rotor)
+            self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
+            orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
+            speeds = np.linspace(low, high, config.analysis.campbell_points)
+            self.campbell = campbell_mod.campbell(
+                self.model.solve, speeds, tuple(orders), state_matrix=self.model.state_matrix
+            )
+            self.instability_onset_rad_s = self._onset_near_range(high)
+        except RotorMonitorError:
+            raise
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+            # Values the loader accepts can still be absurd together (a 1e300 m bearing): say so.
+            raise ModelNotApplicable(
+                f"the rotor model of {config.source_path or config.rotor.name!r} cannot be solved "
+                f"({type(exc).__name__}: {exc}); check the magnitudes of the rotor's values"
+            ) from None
         self.watched_criticals = self._watch(self.campbell.critical_speeds, mon)
         self._tracks = [_BandTrack() for _ in self.watched_criticals]
         self._trend = _Trend(mon.trend_window_s)
