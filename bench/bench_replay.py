@@ -1,0 +1,149 @@
+"""Replay throughput: speed samples per second from an MCAP bag through the engine to an output bag.
+
+Beside it, in the same run: the engine's own per-sample cost (the same samples fed straight to a
+fresh MonitorEngine) and the bare read+decode rate of the bag (the floor of any replay). Engines
+are built before timing (the start-up Campbell diagram is not part of the per-sample cost).
+Aim (issue text): at least 2,000 samples/s on one core.
+
+    .venv/bin/python bench/bench_replay.py [--samples 2000] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from rotor_monitor.config import default_config_path, load_config
+from rotor_monitor.engine.engine import MonitorEngine
+from rotor_monitor.recording.reader import open_reader
+from rotor_monitor.recording.replay import choose_speed_input, iter_raw_samples, replay
+from rotor_monitor.recording.synthetic import record_synthetic_session
+from rotor_monitor.ros.speed_input import SpeedDecoder
+
+
+class _Cached:
+    """Stands in for the engine: the answers of a real run, served in order (campbell etc. from it)."""
+
+    def __init__(self, engine: MonitorEngine, results: list) -> None:
+        self._engine = engine
+        self._results = iter(results)
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._engine, name)
+
+    def process(self, stamp_ns: int, speed_rad_s: float) -> object:
+        return next(self._results)
+
+
+def _write_cost_us(work: Path, calls: int = 20000) -> float:
+    """Median cost of one write() of a 1 kB message at full speed, background writer running."""
+    from rotor_monitor.recording.session import SessionRecorder
+
+    rec = SessionRecorder(work, config_text="", software_version="bench", name="write_cost")
+    rec.add_topic("/x", "std_msgs/msg/Float64")
+    data = bytes(1000)
+    times = np.empty(calls)
+    for i in range(calls):
+        t0 = time.perf_counter()
+        rec.write("/x", 1_000_000_000 + i, data)
+        times[i] = time.perf_counter() - t0
+    rec.close()
+    return float(np.median(times) * 1e6)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--samples", type=int, default=2000, help="speed samples in the bag (100 Hz)")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args(argv)
+    config_path = default_config_path()
+    config = load_config(config_path)
+    work = Path(tempfile.mkdtemp(prefix="bench_replay_"))
+    try:
+        duration_s = (args.samples - 1) / 100.0
+        profile = ((0.0, 0.0), (0.8 * duration_s, 180.0), (duration_s, 180.0))  # a run-up through 1x critical
+        bag = record_synthetic_session(work, config_path=config_path, profile=profile, name="bench")
+
+        # Floor: read and decode the speed samples only.
+        reader = open_reader(bag)
+        speed = choose_speed_input(bag, reader, topic=None, unit=None, joint_name=None)
+        decoder = SpeedDecoder(speed.msgtype, speed.unit, speed.joint_name)
+        read_rates = []
+        samples: list[tuple[int, float]] = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            samples = []
+            for raw in iter_raw_samples(bag, reader, speed):
+                s = decoder.decode(raw.data)
+                samples.append((s.stamp_ns or raw.publish_time_ns, s.speed_rad_s))
+            read_rates.append(len(samples) / (time.perf_counter() - t0))
+        reader.close()
+
+        engine_us, replay_rates, replay_us, overhead_us = [], [], [], []
+        for i in range(args.repeat):
+            engine = MonitorEngine(config)
+            results = []
+            t0 = time.perf_counter()
+            for stamp, value in samples:
+                results.append(engine.process(stamp, value))
+            engine_us.append((time.perf_counter() - t0) / len(samples) * 1e6)
+
+            # The replay's own cost: the same run with the engine's answers served from memory.
+            cached = _Cached(MonitorEngine(config), results)
+            t0 = time.perf_counter()
+            summary = replay(bag, output=work / f"cached{i}", engine_factory=lambda _cfg, e=cached: e, progress=False)
+            overhead_us.append((time.perf_counter() - t0) / summary.samples * 1e6)
+
+            prebuilt = MonitorEngine(config)
+            out = work / f"out{i}"
+            t0 = time.perf_counter()
+            summary = replay(bag, output=out, engine_factory=lambda _cfg, e=prebuilt: e, progress=False)
+            elapsed = time.perf_counter() - t0
+            replay_rates.append(summary.samples / elapsed)
+            replay_us.append(elapsed / summary.samples * 1e6)
+
+        # Fixed cost of a replay (open, config, engine-free set-up, close): a 20-sample bag, cached answers.
+        tiny = record_synthetic_session(work, config_path=config_path, profile=((0.0, 0.0), (0.19, 10.0)), name="tiny")
+        fixed_s = []
+        for i in range(args.repeat):
+            engine = MonitorEngine(config)
+            tiny_results = [
+                engine.process(1_765_670_400_000_000_000 + k * 10_000_000, 10.0 * k / 19) for k in range(20)
+            ]
+            cached = _Cached(MonitorEngine(config), tiny_results)
+            t0 = time.perf_counter()
+            replay(tiny, output=work / f"tiny{i}", engine_factory=lambda _cfg, e=cached: e, progress=False)
+            fixed_s.append(time.perf_counter() - t0)
+
+        n = len(samples)
+        med_replay = float(np.median(replay_rates))
+        med_engine = float(np.median(engine_us))
+        print(f"bag: {n} speed samples (std_msgs/Float64, 100 Hz run-up through the 1x critical), MCAP zstd")
+        print(f"replay to output bag  : {med_replay:8.0f} samples/s  ({np.median(replay_us):7.1f} us/sample)")
+        print(f"engine alone          : {1e6 / med_engine:8.0f} samples/s  ({med_engine:7.1f} us/sample)")
+        print(f"read + decode only    : {np.median(read_rates):8.0f} samples/s")
+        print(
+            f"replay without engine : {1e6 / np.median(overhead_us):8.0f} samples/s  "
+            f"({np.median(overhead_us):7.1f} us/sample: read, convert, serialize, write; engine answers cached)"
+        )
+        marginal = np.median(overhead_us) - np.median(fixed_s) / n * 1e6
+        print(f"  of which fixed per replay: {np.median(fixed_s) * 1e3:.0f} ms; per sample: {marginal:.1f} us")
+        print(f"ratio replay time / engine time: {np.median(replay_us) / med_engine:.2f}")
+        print(f"SessionRecorder.write() call (the node's hot path): {_write_cost_us(work):.2f} us median per call")
+        verdict = "meets" if med_replay >= 2000 else "below"
+        print(f"aim 2,000 samples/s: {verdict} (medians of {args.repeat} runs, one core)")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""``rotor-monitor demo``: the node, a simulated pump run, a live view, the session bag and its report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo",
+        help="live demo: node + simulated pump run-up/dwell/run-down, live view, recorded bag and report",
+        description=(
+            "Start the monitor node (rotor-monitor run, recording the session) on the default rotor and a "
+            "simulated pump control stack (rotor-monitor simulate) publishing a start-up, a run-up through the "
+            "first critical speed, a dwell near it, operation in the allowed range and a run-down; show a live "
+            "view of speed, nearest critical and margin, nearest whirl mode and damping, level and alerts; then "
+            "write the report of the bag. About a minute, no input needed. Exit status 0 only if the expected "
+            "alerts fired. As root it runs inside a fresh network + mount namespace (unshare)."
+        ),
+    )
+    parser.add_argument("--config", type=Path, default=None, help="rotor config YAML (default: the packaged one)")
+    parser.add_argument(
+        "--duration-scale",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="scale the profile's times (and the dwell limit) by S (default 1: a 49 s run)",
+    )
+    parser.add_argument("--quick", action="store_true", help="a short run: --duration-scale 0.3")
+    parser.add_argument("--rate-hz", type=float, default=50.0, help="speed samples per second (default 50)")
+    parser.add_argument("--bags", type=Path, default=Path("bags"), help="folder of the session bags (default bags)")
+    parser.add_argument("--out", type=Path, default=Path("out"), help="folder of the reports (default out)")
+    parser.add_argument("--no-report", action="store_true", help="do not write the report")
+    parser.add_argument(
+        "--no-namespace", action="store_true", help="do not start a fresh network namespace even as root"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rotor_monitor.demo import DemoOptions, reexec_in_namespace, run_demo
+
+    scale = 0.3 if args.quick else args.duration_scale
+    if not args.no_namespace:
+        argv = sys.argv[2:] if sys.argv[1:2] == ["demo"] else _argv_of(args)
+        status = reexec_in_namespace([*argv, "--no-namespace"])
+        if status is not None:
+            return status
+    options = DemoOptions(
+        scale=scale,
+        rate_hz=args.rate_hz,
+        bags=args.bags,
+        out=args.out,
+        config=args.config,
+        report=not args.no_report,
+    )
+    return run_demo(options)
+
+
+def _argv_of(args: argparse.Namespace) -> list[str]:
+    """The demo's own arguments, rebuilt (when main() was called with an argument list)."""
+    out = ["--duration-scale", repr(0.3 if args.quick else args.duration_scale), "--rate-hz", repr(args.rate_hz)]
+    out += ["--bags", str(args.bags), "--out", str(args.out)]
+    if args.config is not None:
+        out += ["--config", str(args.config)]
+    if args.no_report:
+        out.append("--no-report")
+    return out

@@ -1,0 +1,89 @@
+"""``rotor-monitor replay BAG``: run a recorded (or foreign) bag's speed samples through the monitor."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rotor_monitor.errors import RotorMonitorError
+
+
+def _rate(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"invalid rate {text!r}: a positive factor of the recorded pace")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "replay",
+        help="replay a bag's speed samples through the monitor (same or another config)",
+        description="Read the speed samples of a rosbag2 bag (MCAP or sqlite3) and run them through the monitor "
+        "engine. With the recorded config it reproduces the recorded states and alerts exactly; with --config "
+        "OTHER.yaml it says what the monitor would have said. Writes a new bag (-o, default BAG_replay) and "
+        "prints a summary: alerts, time in each level, nearest approach to each critical speed.",
+    )
+    parser.add_argument("bag", type=Path, help="bag directory")
+    parser.add_argument("--config", type=Path, default=None, help="rotor config to use instead of the recorded one")
+    parser.add_argument("-o", "--output", type=Path, default=None, help="output bag directory (default BAG_replay)")
+    parser.add_argument("--no-output", action="store_true", help="write no output bag (summary only)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing output bag")
+    pace = parser.add_mutually_exclusive_group()
+    pace.add_argument("--rate", type=_rate, default=None, metavar="X", help="play at X times the recorded pace")
+    pace.add_argument("--fast", action="store_true", help="as fast as possible (default without --publish)")
+    parser.add_argument("--publish", action="store_true", help="publish on ROS topics at recorded pace (or --rate)")
+    parser.add_argument(
+        "--wait-subscribers", type=int, default=0, metavar="N", help="--publish: wait for N subscribers of the state"
+    )
+    parser.add_argument("--speed-topic", default=None, help="speed topic (default: the recorded one / the only one)")
+    parser.add_argument("--speed-unit", choices=("rad/s", "rpm", "Hz"), default=None, help="unit of the speed input")
+    parser.add_argument("--joint-name", default=None, help="joint of a sensor_msgs/JointState speed input")
+    parser.add_argument("--verify", action="store_true", help="compare with the recorded states and alerts")
+    parser.add_argument("--progress", action="store_true", default=None, help="progress bar even when not a tty")
+    parser.add_argument("--quiet", action="store_true", help="print no summary")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rotor_monitor.recording.replay import compare_with_recorded, default_output, replay
+
+    output = None if args.no_output else (args.output or default_output(args.bag))
+    rate = None if args.fast else args.rate
+    if args.fast and args.publish:
+        raise RotorMonitorError("--fast and --publish do not go together: --publish plays at the recorded pace")
+    summary = replay(
+        args.bag,
+        config_path=args.config,
+        output=output,
+        overwrite=args.overwrite,
+        speed_topic=args.speed_topic,
+        speed_unit=args.speed_unit,
+        joint_name=args.joint_name,
+        rate=rate,
+        publish=args.publish,
+        wait_subscribers=args.wait_subscribers,
+        ros_args=list(getattr(args, "ros_args", []) or []),
+        progress=args.progress,
+    )
+    if not args.quiet:
+        print(summary.text())
+        print(f"replayed {summary.samples} samples in {summary.wall_s:.2f} s "
+              f"({summary.samples / max(summary.wall_s, 1e-9):,.0f} samples/s)")  # fmt: skip
+    if args.verify:
+        if output is None:
+            raise RotorMonitorError("--verify needs an output bag (drop --no-output)")
+        diffs = compare_with_recorded(args.bag, output)
+        bad = False
+        for msgtype, (n_rec, n_rep, first) in diffs.items():
+            verdict = "identical" if first < 0 else f"differ from message {first}"
+            bad |= first >= 0
+            print(f"verify {msgtype}: recorded {n_rec}, replayed {n_rep}: {verdict}")
+        if bad:
+            print("rotor-monitor replay: replay differs from the recording", file=sys.stderr)
+            return 1
+    return 0

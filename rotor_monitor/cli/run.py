@@ -1,0 +1,95 @@
+"""``rotor-monitor run``: the rotor_monitor ROS 2 node (one per pump, or several in one process)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import re
+import sys
+
+from rotor_monitor.errors import RotorMonitorError
+
+EXECUTORS = ("single", "multi")  # rclpy.experimental.EventsExecutor (7.1.6) ignores SIGINT here
+_NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run the monitor node (ROS 2)",
+        description=(
+            "Run node rotor_monitor: speed topic in; ~/state, ~/alerts, ~/campbell and /diagnostics out. "
+            "ROS arguments follow --ros-args (remapping, -r __ns:=/pump2, -p name:=value, --params-file FILE)."
+        ),
+    )
+    parser.add_argument(
+        "--pumps",
+        default="",
+        help="comma list of namespaces: one node per pump in this process (e.g. pump1,pump2)",
+    )
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default="single", help="rclpy executor (default: single-threaded)"
+    )
+    parser.add_argument(
+        "--list-parameters", action="store_true", help="print the node's parameters with defaults and exit"
+    )
+    parser.set_defaults(func=run)
+
+
+def _pumps(text: str) -> list[str]:
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    for name in names:
+        if not _NAMESPACE.match(name):
+            raise RotorMonitorError(f"--pumps: {name!r} is not a valid namespace (letters, digits, _ and /)")
+    if len(set(names)) != len(names):
+        raise RotorMonitorError(f"--pumps: namespaces repeat in {text!r}")
+    return names
+
+
+def list_parameters() -> int:
+    from rotor_monitor.config import default_config_path, load_config
+    from rotor_monitor.ros.params import all_parameter_defaults, describe
+
+    config = load_config(default_config_path())
+    for name, default in all_parameter_defaults(config).items():
+        print(f"{name} (default {default!r}): {describe(name)}")
+    return 0
+
+
+def make_executor(kind: str, context: object = None) -> object:
+    import rclpy.executors
+
+    if kind == "multi":
+        return rclpy.executors.MultiThreadedExecutor(context=context)
+    return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.list_parameters:
+        return list_parameters()
+    pumps = _pumps(args.pumps)
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from rotor_monitor.ros.node import RotorMonitorNode
+
+    # rclpy's default signal handlers turn SIGINT and SIGTERM into a context shutdown: spin returns,
+    # then every node closes its subscription and finishes its recording below.
+    rclpy.init(args=["rotor-monitor", *args.ros_args])
+    nodes: list[RotorMonitorNode] = []
+    try:
+        for namespace in pumps or [None]:
+            nodes.append(RotorMonitorNode(namespace=namespace))
+        executor = make_executor(args.executor)
+        for node in nodes:
+            executor.add_node(node)
+        with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
+            executor.spin()
+        return 0
+    except RotorMonitorError as exc:
+        print(f"rotor-monitor run: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        for node in nodes:
+            node.close()
+        rclpy.try_shutdown()

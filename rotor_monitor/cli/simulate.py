@@ -1,0 +1,139 @@
+"""``rotor-monitor simulate``: publish a pump speed profile (stands in for the control stack)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import time
+
+from rotor_monitor.errors import RotorMonitorError
+
+TYPES = {"float64": "std_msgs/msg/Float64", "jointstate": "sensor_msgs/msg/JointState"}
+DEFAULT_PROFILE = "0:0,10:150,20:150,30:0"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from rotor_monitor.ros.speed_input import SPEED_UNITS
+
+    parser = subparsers.add_parser(
+        "simulate",
+        help="publish a pump speed profile (run-up, dwell, run-down) on a speed topic (ROS 2)",
+        description=(
+            "Publish a piecewise-linear speed profile with optional Gaussian noise, like a pump's control "
+            "stack would. Deterministic for a given --seed. ROS arguments follow --ros-args."
+        ),
+    )
+    parser.add_argument(
+        "--profile",
+        default=DEFAULT_PROFILE,
+        help=f"time_s:speed_rad_s breakpoints, linear in between (default {DEFAULT_PROFILE!r})",
+    )
+    parser.add_argument("--rate-hz", type=float, default=100.0, help="samples per second, up to 1000 (default 100)")
+    parser.add_argument("--noise-rad-s", type=float, default=0.0, help="standard deviation of the speed noise")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the noise (default 0)")
+    parser.add_argument("--unit", choices=SPEED_UNITS, default="rad/s", help="unit of the published speed")
+    parser.add_argument("--type", choices=tuple(TYPES), default="float64", help="message type (default float64)")
+    parser.add_argument("--joint-name", default="pump_shaft", help="joint name for --type jointstate")
+    parser.add_argument("--topic", default="speed", help="topic (default 'speed', relative to the namespace)")
+    parser.add_argument(
+        "--reliability", choices=("reliable", "best_effort"), default="reliable", help="publisher reliability"
+    )
+    parser.add_argument(
+        "--wait-subscribers",
+        type=int,
+        default=0,
+        metavar="N",
+        help="wait until N subscribers have matched before starting (default 0: start at once)",
+    )
+    parser.add_argument("--wait-timeout-s", type=float, default=30.0, help="give up waiting after this (s)")
+    parser.add_argument("--quiet", action="store_true", help="print no summary")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from rotor_monitor.ros.profile import SpeedProfile, sample_profile
+    from rotor_monitor.ros.speed_input import UNIT_TO_RAD_S
+
+    try:
+        profile = SpeedProfile.parse(args.profile)
+    except ValueError as exc:
+        raise RotorMonitorError(f"--profile: {exc}") from None
+    if not 0 < args.rate_hz <= 1000.0:
+        raise RotorMonitorError(f"--rate-hz {args.rate_hz:g}: expected a rate in (0, 1000] Hz")
+    if args.noise_rad_s < 0:
+        raise RotorMonitorError(f"--noise-rad-s {args.noise_rad_s:g}: expected >= 0")
+    times_s, speeds_rad_s = sample_profile(profile, args.rate_hz, args.noise_rad_s, args.seed)
+    values = (speeds_rad_s / UNIT_TO_RAD_S[args.unit]).tolist()
+
+    import rclpy
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    rclpy.init(args=["rotor-monitor", *args.ros_args])
+    node = None
+    try:
+        node = rclpy.create_node("rotor_monitor_simulate")
+        qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=100,
+            reliability=ReliabilityPolicy.RELIABLE if args.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
+        )
+        if args.type == "float64":
+            from std_msgs.msg import Float64
+
+            pub = node.create_publisher(Float64, args.topic, qos)
+            msg = Float64()
+
+            def publish(value: float) -> None:
+                msg.data = value
+                pub.publish(msg)
+        else:
+            from sensor_msgs.msg import JointState
+
+            pub = node.create_publisher(JointState, args.topic, qos)
+            msg = JointState(name=[args.joint_name], position=[0.0], velocity=[0.0], effort=[0.0])
+
+            def publish(value: float) -> None:
+                stamp_ns = time.time_ns()
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+                msg.velocity[0] = value
+                pub.publish(msg)
+
+        if args.wait_subscribers > 0:
+            deadline = time.monotonic() + args.wait_timeout_s
+            while pub.get_subscription_count() < args.wait_subscribers:
+                if time.monotonic() > deadline:
+                    print(
+                        f"rotor-monitor simulate: error: {pub.get_subscription_count()} of "
+                        f"{args.wait_subscribers} subscribers on {pub.topic_name} after {args.wait_timeout_s:g} s",
+                        file=sys.stderr,
+                    )
+                    return 1
+                time.sleep(0.01)
+        start = time.monotonic()
+        published = 0
+        late = 0
+        with contextlib.suppress(KeyboardInterrupt):
+            for t_s, value in zip(times_s.tolist(), values):
+                if not rclpy.ok():
+                    break
+                delay = start + t_s - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+                elif delay < -0.01:
+                    late += 1
+                publish(value)
+                published += 1
+        elapsed = time.monotonic() - start
+        time.sleep(0.2)  # let the last samples leave before the participant goes away
+        if not args.quiet:
+            print(
+                f"published {published} samples on {pub.topic_name} in {elapsed:.2f} s "
+                f"({published / max(elapsed, 1e-9):.0f} Hz, {late} more than 10 ms late)",
+                file=sys.stderr,
+            )
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,1 @@
+"""Session recording (rosbag2 / MCAP), bag repair, reading and offline replay."""

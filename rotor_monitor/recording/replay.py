@@ -1,0 +1,693 @@
+"""Offline replay: the speed samples of a bag through the monitor engine, states and alerts out.
+
+With the recorded config the replay reproduces the recorded RotorState and Alert messages exactly
+(the engine is deterministic; samples are decoded as the node decodes them and stamped as the node
+stamped them: the JointState header, else the publisher's source timestamp, which the recorder
+keeps as the MCAP publish time). With another config it answers "what would the monitor have said".
+
+Works on any rosbag2 bag (MCAP or sqlite3) with a std_msgs/Float64 or sensor_msgs/JointState speed
+topic. A damaged bag gives a BagError saying what was readable; an existing output is never
+overwritten unless asked (the new bag is built in a temporary directory and renamed at the end).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rotor_monitor import __version__
+from rotor_monitor.config import Config, load_config, parse_config_text
+from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.recording.bagmeta import read_metadata
+from rotor_monitor.recording.reader import open_reader, read_session_info
+from rotor_monitor.recording.repair import BagError, bag_files
+from rotor_monitor.recording.session import (
+    FRAME_ID_KEY,
+    JOINT_NAME_KEY,
+    SPEED_TOPIC_KEY,
+    SPEED_UNIT_KEY,
+    SessionRecorder,
+    config_sha256,
+)
+
+FLOAT64 = "std_msgs/msg/Float64"
+JOINT_STATE = "sensor_msgs/msg/JointState"
+SPEED_TYPES = (FLOAT64, JOINT_STATE)
+ROTOR_STATE = "rotor_monitor_msgs/msg/RotorState"
+ALERT = "rotor_monitor_msgs/msg/Alert"
+CAMPBELL = "rotor_monitor_msgs/msg/CampbellDiagram"
+DEFAULT_TOPICS = {
+    "state": "/rotor_monitor/state",
+    "alerts": "/rotor_monitor/alerts",
+    "campbell": "/rotor_monitor/campbell",
+}
+LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
+SUMMARY_FILE = "replay_summary.txt"
+DISCOVERY_WAIT_S = 2.0  # --publish: wait this long at most for a first subscriber of the state topic
+WAIT_SUBSCRIBERS_TIMEOUT_S = 30.0  # --publish --wait-subscribers N: give up after this
+
+
+class ReplayError(RotorMonitorError):
+    """The replay cannot run as asked (no speed topic, no config, output exists...)."""
+
+
+@dataclass(frozen=True)
+class RawSample:
+    """One speed message as recorded: CDR, log time (receive) and publish time (source), ns."""
+
+    data: bytes
+    log_time_ns: int
+    publish_time_ns: int
+
+
+@dataclass(frozen=True)
+class SpeedInput:
+    topic: str
+    msgtype: str
+    unit: str
+    joint_name: str
+    count: int
+    offered_qos: str = ""
+
+
+@dataclass
+class Approach:
+    """Nearest approach of the running speed to one critical speed."""
+
+    label: str
+    critical_rad_s: float
+    min_margin_pct: float = math.inf
+    at_speed_rad_s: float = math.nan
+    at_time_s: float = math.nan
+    crossed: bool = False
+
+
+@dataclass
+class ReplaySummary:
+    bag: Path
+    output: Path | None
+    config_source: str  # "recorded" or the path of the other config
+    config_sha256: str
+    recorded_config_sha256: str
+    speed: SpeedInput
+    samples: int = 0
+    accepted: int = 0
+    rejected: dict[str, int] = field(default_factory=dict)
+    decode_errors: dict[str, int] = field(default_factory=dict)
+    start_ns: int = 0
+    end_ns: int = 0
+    alerts: list[tuple[float, str, str, bool, str]] = field(default_factory=list)  # t_s, code, level, active, msg
+    time_in_level_s: dict[str, float] = field(default_factory=lambda: dict.fromkeys(LEVEL_NAMES, 0.0))
+    approaches: list[Approach] = field(default_factory=list)
+    wall_s: float = 0.0
+
+    @property
+    def what_if(self) -> bool:
+        return self.config_sha256 != self.recorded_config_sha256
+
+    def text(self) -> str:
+        duration = (self.end_ns - self.start_ns) / 1e9 if self.accepted else 0.0
+        head = "WHAT-IF replay" if self.what_if else "replay"
+        config = "the recorded config" if self.config_source == "recorded" else f"config {self.config_source}"
+        if self.what_if and self.recorded_config_sha256:
+            config += " (NOT the recorded one: this is what the monitor would have said)"
+        elif self.what_if:
+            config += " (the bag has no recorded config)"
+        lines = [
+            f"{head} of {self.bag} with {config}",
+            f"speed input: {self.speed.topic} ({self.speed.msgtype}, {self.speed.unit}"
+            + (f", joint {self.speed.joint_name}" if self.speed.joint_name else "")
+            + ")",
+            f"samples: {self.samples} read, {self.accepted} accepted over {duration:.3f} s"
+            + (f", rejected {self.rejected}" if self.rejected else "")
+            + (f", undecodable {self.decode_errors}" if self.decode_errors else ""),
+            "time in each level: " + ", ".join(f"{name} {self.time_in_level_s[name]:.3f} s" for name in LEVEL_NAMES),
+            f"alerts: {len(self.alerts)} changes",
+        ]
+        for t_s, code, level, active, message in self.alerts[:50]:
+            lines.append(f"  t={t_s:9.3f} s {level:5s} {'raised ' if active else 'cleared'} {code}: {message}")
+        if len(self.alerts) > 50:
+            lines.append(f"  ... {len(self.alerts) - 50} more")
+        lines.append("nearest approach to each critical speed:")
+        for a in self.approaches:
+            if math.isinf(a.min_margin_pct):
+                lines.append(f"  {a.label} at {a.critical_rad_s:.2f} rad/s: never approached (no accepted sample)")
+                continue
+            lines.append(
+                f"  {a.label} at {a.critical_rad_s:.2f} rad/s: {a.min_margin_pct:.2f} % at "
+                f"{a.at_speed_rad_s:.2f} rad/s (t={a.at_time_s:.3f} s)" + (", crossed" if a.crossed else "")
+            )
+        if not self.approaches:
+            lines.append("  (no watched critical speed in the analysed range)")
+        if self.output is not None:
+            lines.append(f"output: {self.output}")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------- input
+
+
+def choose_speed_input(
+    bag: Path, reader: object, *, topic: str | None, unit: str | None, joint_name: str | None
+) -> SpeedInput:
+    """The speed topic, its unit and joint: from the arguments, else from the session's metadata."""
+    custom = (read_metadata(bag) or {}).get("custom_data") or {} if Path(bag).is_dir() else {}
+    connections = list(reader.connections)  # type: ignore[attr-defined]
+    candidates = [c for c in connections if c.msgtype in SPEED_TYPES]
+    wanted = topic or custom.get(SPEED_TOPIC_KEY)
+    if wanted:
+        matching = [c for c in connections if c.topic == wanted]
+        if not matching:
+            have = ", ".join(sorted({c.topic for c in connections})) or "none"
+            raise ReplayError(f"{bag} has no topic {wanted} (topics: {have})")
+        if matching[0].msgtype not in SPEED_TYPES:
+            raise ReplayError(
+                f"topic {wanted} is {matching[0].msgtype}; a speed topic must be one of {', '.join(SPEED_TYPES)}"
+            )
+        chosen = [c for c in matching if c.msgtype == matching[0].msgtype]
+    else:
+        topics = sorted({c.topic for c in candidates})
+        if not topics:
+            raise ReplayError(f"{bag} has no speed topic ({' or '.join(SPEED_TYPES)}); nothing to replay")
+        if len(topics) > 1:
+            raise ReplayError(f"{bag} has several possible speed topics ({', '.join(topics)}): choose --speed-topic")
+        chosen = [c for c in candidates if c.topic == topics[0]]
+    from rotor_monitor.ros.speed_input import SPEED_UNITS
+
+    unit = unit or custom.get(SPEED_UNIT_KEY) or "rad/s"
+    if unit not in SPEED_UNITS:
+        raise ReplayError(f"speed unit {unit!r} is not one of {', '.join(SPEED_UNITS)}")
+    msgtype = chosen[0].msgtype
+    joint = joint_name if joint_name is not None else str(custom.get(JOINT_NAME_KEY, ""))
+    if msgtype == JOINT_STATE and not joint:
+        raise ReplayError(f"{chosen[0].topic} is sensor_msgs/msg/JointState: give the joint with --joint-name")
+    qos = ""
+    with contextlib.suppress(Exception):
+        from rosbags.rosbag2.metadata import dump_qos_v8
+
+        qos = dump_qos_v8(list(chosen[0].ext.offered_qos_profiles))
+    return SpeedInput(chosen[0].topic, msgtype, unit, joint, sum(c.msgcount for c in chosen), qos)
+
+
+def _is_mcap_bag(bag: Path) -> bool:
+    meta = read_metadata(bag) if bag.is_dir() else None
+    return bool(meta) and meta.get("storage_identifier") == "mcap"
+
+
+def iter_raw_samples(bag: Path, reader: object, speed: SpeedInput) -> Iterator[RawSample]:
+    """Speed messages in recorded order. MCAP: straight from the files (keeps the publish time)."""
+    if _is_mcap_bag(bag):
+        from mcap.reader import make_reader
+
+        for path in bag_files(bag):
+            with open(path, "rb") as handle:
+                mreader = make_reader(handle)
+                for _, _, message in mreader.iter_messages(topics=[speed.topic], log_time_order=False):
+                    yield RawSample(bytes(message.data), message.log_time, message.publish_time)
+        return
+    conns = [c for c in reader.connections if c.topic == speed.topic]  # type: ignore[attr-defined]
+    for _, timestamp, raw in reader.messages(connections=conns):  # type: ignore[attr-defined]
+        yield RawSample(bytes(raw), timestamp, timestamp)
+
+
+def recorded_frame_id(bag: Path, reader: object) -> str:
+    """The frame_id the node used (from metadata, else the first recorded RotorState)."""
+    custom = (read_metadata(bag) or {}).get("custom_data") or {} if bag.is_dir() else {}
+    if FRAME_ID_KEY in custom:
+        return str(custom[FRAME_ID_KEY])
+    conns = [c for c in reader.connections if c.msgtype == ROTOR_STATE]  # type: ignore[attr-defined]
+    with contextlib.suppress(Exception):
+        for conn, _, raw in reader.messages(connections=conns):  # type: ignore[attr-defined]
+            return str(reader.deserialize(raw, conn.msgtype).header.frame_id)  # type: ignore[attr-defined]
+    return ""
+
+
+def output_topics(reader: object) -> dict[str, str]:
+    """Topic names of the outputs: those of the recorded session if it has them, else the node's defaults."""
+    topics = dict(DEFAULT_TOPICS)
+    by_type = {ROTOR_STATE: "state", ALERT: "alerts", CAMPBELL: "campbell"}
+    for conn in reader.connections:  # type: ignore[attr-defined]
+        key = by_type.get(conn.msgtype)
+        if key:
+            topics[key] = conn.topic
+    return topics
+
+
+# ---------------------------------------------------------------------------------------- progress
+
+
+class Progress:
+    """A one-line progress bar on stderr (only when it is a terminal, or when forced)."""
+
+    def __init__(self, total: int, enabled: bool | None = None, stream=None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.total = max(total, 1)
+        self.start = time.monotonic()
+        self.last = 0.0
+
+    def update(self, done: int, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not force and now - self.last < 0.25:
+            return
+        self.last = now
+        frac = min(done / self.total, 1.0)
+        rate = done / max(now - self.start, 1e-9)
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\rreplay [{bar:30s}] {100 * frac:5.1f} % {done}/{self.total} samples, {rate:,.0f}/s ")
+        self.stream.flush()
+
+    def finish(self, done: int) -> None:
+        if self.enabled:
+            self.update(done, force=True)
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# ---------------------------------------------------------------------------------------- publishing
+
+
+class Publisher:
+    """Publishes the replay on ROS topics (speed input as recorded, state, alerts, Campbell)."""
+
+    def __init__(
+        self, speed: SpeedInput, topics: dict[str, str], ros_args: list[str], wait_subscribers: int = 0
+    ) -> None:
+        import rclpy
+        from rclpy.qos import QoSProfile
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64
+
+        from rotor_monitor.ros import qos
+
+        self._rclpy = rclpy
+        rclpy.init(args=["rotor-monitor", *ros_args])
+        self.node = rclpy.create_node("rotor_monitor_replay")
+        speed_cls = Float64 if speed.msgtype == FLOAT64 else JointState
+        from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 - keeps the type support loaded
+        from rotor_monitor_msgs.msg import Alert, CampbellDiagram, RotorState
+
+        self.pubs = {
+            "speed": self.node.create_publisher(speed_cls, speed.topic, QoSProfile(depth=100)),
+            "state": self.node.create_publisher(RotorState, topics["state"], qos.STATE),
+            "alerts": self.node.create_publisher(Alert, topics["alerts"], qos.ALERTS),
+            "campbell": self.node.create_publisher(CampbellDiagram, topics["campbell"], qos.CAMPBELL),
+        }
+        # Give running dashboards a moment to match before the first sample goes out (or wait for
+        # wait_subscribers of the state topic, up to WAIT_SUBSCRIBERS_TIMEOUT_S).
+        wanted = max(1, wait_subscribers)
+        deadline = time.monotonic() + (WAIT_SUBSCRIBERS_TIMEOUT_S if wait_subscribers else DISCOVERY_WAIT_S)
+        while self.pubs["state"].get_subscription_count() < wanted and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if wait_subscribers and self.pubs["state"].get_subscription_count() < wanted:
+            self.close()
+            raise ReplayError(f"--publish: fewer than {wanted} subscribers of {topics['state']} after "
+                              f"{WAIT_SUBSCRIBERS_TIMEOUT_S:g} s")  # fmt: skip
+        time.sleep(0.1 if self.pubs["state"].get_subscription_count() else 0.0)
+
+    def publish(self, kind: str, msg_or_cdr: object) -> None:
+        self.pubs[kind].publish(msg_or_cdr)
+
+    def ok(self) -> bool:
+        return self._rclpy.ok()
+
+    def close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.node.destroy_node()
+        self._rclpy.try_shutdown()
+
+
+# ---------------------------------------------------------------------------------------- replay
+
+
+def _load_config(bag: Path, config_path: Path | None) -> tuple[Config, str, str, str]:
+    """(config, its text, source label, recorded config sha)."""
+    info = read_session_info(bag)
+    recorded_sha = config_sha256(info.config_text) if info.config_text is not None else ""
+    if config_path is not None:
+        config = load_config(config_path)
+        text = config.source_text or Path(config_path).read_text(encoding="utf-8")
+        return config, text, str(config_path), recorded_sha
+    if info.config_text is None:
+        raise ReplayError(f"{bag} carries no rotor config (not recorded by rotor_monitor?): give --config FILE")
+    config = parse_config_text(info.config_text, source=f"{bag} (recorded config)")
+    return config, info.config_text, "recorded", recorded_sha
+
+
+def default_output(bag: Path) -> Path:
+    bag = Path(bag)
+    return bag.with_name(bag.name.rstrip("/") + "_replay")
+
+
+def replay(
+    bag: Path,
+    *,
+    config_path: Path | None = None,
+    output: Path | None = None,
+    overwrite: bool = False,
+    speed_topic: str | None = None,
+    speed_unit: str | None = None,
+    joint_name: str | None = None,
+    rate: float | None = None,
+    publish: bool = False,
+    wait_subscribers: int = 0,
+    ros_args: list[str] | None = None,
+    progress: bool | None = None,
+    engine_factory: Callable[[Config], object] | None = None,
+) -> ReplaySummary:
+    """Run the bag's speed samples through the engine; write ``output`` (a new bag) unless None.
+
+    rate: None = as fast as possible; X = X times the recorded pace (needed for publish: default 1).
+    """
+    bag = Path(bag)
+    if output is not None:
+        output = Path(output)
+        if output.resolve() == bag.resolve():
+            raise ReplayError("the output must not be the input bag")
+        if os.path.lexists(output) and not overwrite:
+            raise ReplayError(f"{output} exists: refusing to overwrite it (give --overwrite, or another -o)")
+    if rate is not None and not (rate > 0 and math.isfinite(rate)):
+        raise ReplayError(f"--rate must be a positive number, not {rate}")
+    if publish and rate is None:
+        rate = 1.0
+
+    reader = open_reader(bag)  # first: a damaged bag is reported as such
+    try:
+        config, config_text, source, recorded_sha = _load_config(bag, config_path)
+        speed = choose_speed_input(bag, reader, topic=speed_topic, unit=speed_unit, joint_name=joint_name)
+        frame_id = recorded_frame_id(bag, reader)
+        topics = output_topics(reader)
+        summary = ReplaySummary(
+            bag=bag,
+            output=output,
+            config_source=source,
+            config_sha256=config_sha256(config_text),
+            recorded_config_sha256=recorded_sha,
+            speed=speed,
+        )
+        _run(
+            bag=bag, reader=reader, config=config, config_text=config_text, summary=summary, frame_id=frame_id,
+            topics=topics, output=output, overwrite=overwrite, rate=rate, publish=publish, ros_args=ros_args or [],
+            wait_subscribers=wait_subscribers,
+            progress_enabled=progress, engine_factory=engine_factory,
+        )  # fmt: skip
+    finally:
+        reader.close()
+    return summary
+
+
+def _run(
+    *,
+    bag: Path,
+    reader: object,
+    config: Config,
+    config_text: str,
+    summary: ReplaySummary,
+    frame_id: str,
+    topics: dict[str, str],
+    output: Path | None,
+    overwrite: bool,
+    rate: float | None,
+    publish: bool,
+    wait_subscribers: int,
+    ros_args: list[str],
+    progress_enabled: bool | None,
+    engine_factory: Callable[[Config], object] | None,
+) -> None:
+    from rclpy.serialization import serialize_message
+
+    from rotor_monitor.engine.engine import MonitorEngine
+    from rotor_monitor.engine.state import MonitorState
+    from rotor_monitor.recording.bagmeta import qos_profile_yaml
+    from rotor_monitor.ros import convert, qos
+    from rotor_monitor.ros.speed_input import DecodeError, SpeedDecoder
+
+    wall_start = time.monotonic()
+    speed = summary.speed
+    engine = (engine_factory or MonitorEngine)(config)
+    decoder = SpeedDecoder(speed.msgtype, speed.unit, speed.joint_name)
+    labels = {w.order: w.label for w in config.monitor.watched_orders}
+
+    def order_label(order: float) -> str:
+        for watched_order, label in labels.items():
+            if abs(watched_order - order) < 1e-9:
+                return label
+        return ""
+
+    watched = list(getattr(engine, "watched_criticals", ()))
+    summary.approaches = [Approach(w.label, float(w.critical.speed_rad_s)) for w in watched]
+
+    def emit_alert(alert: object, overall_level: int) -> None:
+        label = order_label(alert.critical.order) if alert.critical is not None else ""
+        amsg = convert.alert_msg(alert, overall_level, label, frame_id)
+        if recorder is not None:
+            recorder.write(topics["alerts"], alert.stamp_ns, serialize_message(amsg))
+        if publisher is not None:
+            publisher.publish("alerts", amsg)
+        t_s = (alert.stamp_ns - summary.start_ns) / 1e9
+        summary.alerts.append((t_s, alert.code, LEVEL_NAMES[int(alert.level)], bool(alert.active), alert.message))
+
+    def stale_check(now_ns: int) -> None:
+        """As the node's timer does: STALE alerts stamped (last sample + timeout), overall level after."""
+        alerts = engine.check_stale(now_ns)
+        overall = int(max(engine.levels().values(), default=0)) if alerts else 0
+        for alert in alerts:
+            emit_alert(alert, overall)
+
+    stale_timeout_ns = int(config.monitor.stale_timeout_s * 1e9)
+    last_stamp: int | None = None
+    recorder: SessionRecorder | None = None
+    tmp_dir: Path | None = None
+    if output is not None:
+        tmp_dir = output.with_name(f".{output.name}.partial-{os.getpid()}")
+        if tmp_dir.exists():
+            shutil.rmtree(tmp_dir)
+        recorder = SessionRecorder(
+            tmp_dir.parent,
+            name=tmp_dir.name,
+            config_text=config_text,
+            software_version=__version__,
+            custom_data={
+                "rotor_monitor.replay_of": str(bag),
+                "rotor_monitor.replay_config": summary.config_source,
+                "rotor_monitor.what_if": "true" if summary.what_if else "false",
+                SPEED_TOPIC_KEY: speed.topic,
+                SPEED_UNIT_KEY: speed.unit,
+                JOINT_NAME_KEY: speed.joint_name,
+                FRAME_ID_KEY: frame_id,
+            },
+        )
+        if not recorder.status.ok:
+            raise ReplayError(f"cannot write the output: {recorder.status.message}")
+        recorder.add_topic(speed.topic, speed.msgtype, speed.offered_qos)
+        recorder.add_topic(topics["state"], ROTOR_STATE, qos_profile_yaml(**qos.recording_qos_kwargs(qos.STATE)))
+        recorder.add_topic(topics["alerts"], ALERT, qos_profile_yaml(**qos.recording_qos_kwargs(qos.ALERTS)))
+        recorder.add_topic(topics["campbell"], CAMPBELL, qos_profile_yaml(**qos.recording_qos_kwargs(qos.CAMPBELL)))
+
+    publisher = Publisher(speed, topics, ros_args, wait_subscribers) if publish else None
+    progress = Progress(speed.count, progress_enabled)
+    campbell_done = False
+    last_state: MonitorState | None = None
+    pace_origin: tuple[float, int] | None = None
+    n = 0
+    try:
+        try:
+            samples = iter_raw_samples(bag, reader, speed)
+            for raw in samples:
+                n += 1
+                sample = decoder.decode(raw.data)
+                if isinstance(sample, DecodeError):
+                    summary.decode_errors[sample.kind] = summary.decode_errors.get(sample.kind, 0) + 1
+                    continue
+                stamp = sample.stamp_ns or raw.publish_time_ns or raw.log_time_ns
+                if rate is not None:
+                    if pace_origin is None:
+                        pace_origin = (time.monotonic(), raw.log_time_ns)
+                    delay = pace_origin[0] + (raw.log_time_ns - pace_origin[1]) / 1e9 / rate - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    if publisher is not None and not publisher.ok():
+                        break
+                if recorder is not None:
+                    recorder.write(speed.topic, raw.log_time_ns, raw.data, publish_time_ns=raw.publish_time_ns)
+                if publisher is not None:
+                    publisher.publish("speed", raw.data)
+                if not campbell_done:
+                    campbell_done = True
+                    msg = _campbell(engine, config, summary.config_sha256, stamp, frame_id=frame_id, convert=convert)
+                    if recorder is not None:
+                        recorder.write(topics["campbell"], stamp, serialize_message(msg))
+                    if publisher is not None:
+                        publisher.publish("campbell", msg)
+                if last_stamp is not None and stamp - last_stamp > stale_timeout_ns:
+                    stale_check(stamp - 1)  # the node's timer fires during such a gap, before the sample
+                result = engine.process(stamp, sample.speed_rad_s)
+                if not isinstance(result, MonitorState):
+                    summary.rejected[result.kind] = summary.rejected.get(result.kind, 0) + 1
+                    continue
+                _account(summary, last_state, result, watched)
+                last_state = result
+                msg = convert.rotor_state_msg(result, frame_id)
+                if recorder is not None:
+                    recorder.write(topics["state"], result.stamp_ns, serialize_message(msg))
+                if publisher is not None:
+                    publisher.publish("state", msg)
+                for alert in result.events:
+                    emit_alert(alert, int(result.level))
+                last_stamp = result.stamp_ns
+                progress.update(n)
+            # The node's stale timer: an input that fell silent before the recording ended.
+            end_ns = int(getattr(reader, "end_time", 0)) - 1
+            if last_stamp is not None and end_ns - last_stamp > stale_timeout_ns:
+                stale_check(end_ns)
+        except (BagError, ReplayError):
+            raise
+        except Exception as exc:
+            last = f"{(last_state.stamp_ns - summary.start_ns) / 1e9:.3f} s" if last_state else "no sample"
+            raise BagError(
+                f"reading {bag} failed after {n} speed samples (up to {last} of accepted data): "
+                f"{type(exc).__name__}: {exc}. `rotor-monitor bag repair -o NEW {bag}` keeps the readable part"
+            ) from exc
+        progress.finish(n)
+        summary.samples = n
+        summary.accepted = int(getattr(engine, "samples_accepted", summary.accepted))
+        if recorder is not None:
+            status = recorder.close()
+            if not status.ok:
+                raise ReplayError(f"writing the output failed: {status.message}")
+            assert output is not None and tmp_dir is not None
+            (tmp_dir / SUMMARY_FILE).write_text(summary.text() + "\n", encoding="utf-8")
+            if os.path.lexists(output):
+                if not overwrite:
+                    raise ReplayError(f"{output} appeared meanwhile: refusing to overwrite it")
+                shutil.rmtree(output) if output.is_dir() else output.unlink()
+            _rename_bag(tmp_dir, output)
+            tmp_dir = None
+    finally:
+        if recorder is not None:
+            recorder.close()
+        if tmp_dir is not None:
+            shutil.rmtree(tmp_dir, ignore_errors=True)
+        if publisher is not None:
+            publisher.close()
+        summary.wall_s = time.monotonic() - wall_start
+
+
+def _rename_bag(tmp_dir: Path, output: Path) -> None:
+    """Move the finished bag into place, naming its files after the output directory."""
+    import yaml
+
+    from rotor_monitor.recording.bagmeta import METADATA_FILE, write_metadata
+
+    meta_path = tmp_dir / METADATA_FILE
+    data = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+    info = data["rosbag2_bagfile_information"]
+    renames = {}
+    for i, old in enumerate(info["relative_file_paths"]):
+        new = f"{output.name}_{i}.mcap"
+        (tmp_dir / old).rename(tmp_dir / new)
+        renames[old] = new
+    info["relative_file_paths"] = [renames[p] for p in info["relative_file_paths"]]
+    for f in info["files"]:
+        f["path"] = renames[f["path"]]
+    write_metadata(tmp_dir, yaml.safe_dump(data, sort_keys=False, default_flow_style=False))
+    output.parent.mkdir(parents=True, exist_ok=True)
+    os.replace(tmp_dir, output)
+
+
+def _campbell(engine: object, config: Config, sha: str, stamp_ns: int, *, frame_id: str, convert: object) -> object:
+    """The CampbellDiagram as the node publishes it (margins: the larger API 684 margin)."""
+    margins = {
+        id(w.critical): max(w.margin_if_below_pct, w.margin_if_above_pct)
+        for w in getattr(engine, "watched_criticals", ())
+    }
+    criticals = engine.campbell.critical_speeds  # type: ignore[attr-defined]
+    return convert.campbell_msg(  # type: ignore[attr-defined]
+        engine.campbell,  # type: ignore[attr-defined]
+        rotor_name=config.rotor.name,
+        config_sha256=sha,
+        stamp_ns=stamp_ns,
+        order_labels={w.order: w.label for w in config.monitor.watched_orders},
+        required_margins_pct=[margins.get(id(c), float("nan")) for c in criticals],
+        frame_id=frame_id,
+    )
+
+
+def _account(summary: ReplaySummary, last: object, state: object, watched: list) -> None:
+    """Time in level (each interval counts for the level of its earlier state) and nearest approaches."""
+    stamp = state.stamp_ns  # type: ignore[attr-defined]
+    if last is None:
+        summary.start_ns = stamp
+    else:
+        dt_s = (stamp - last.stamp_ns) / 1e9  # type: ignore[attr-defined]
+        summary.time_in_level_s[LEVEL_NAMES[int(last.level)]] += dt_s  # type: ignore[attr-defined]
+    summary.end_ns = stamp
+    speed = float(state.speed_filtered_rad_s)  # type: ignore[attr-defined]
+    if speed <= 0 or not math.isfinite(speed):
+        return
+    for approach in summary.approaches:
+        margin = abs(speed - approach.critical_rad_s) / speed * 100.0
+        if margin < approach.min_margin_pct:
+            approach.min_margin_pct = margin
+            approach.at_speed_rad_s = speed
+            approach.at_time_s = (stamp - summary.start_ns) / 1e9
+        if last is not None:
+            prev = float(last.speed_filtered_rad_s)  # type: ignore[attr-defined]
+            if (prev - approach.critical_rad_s) * (speed - approach.critical_rad_s) < 0:
+                approach.crossed = True
+
+
+# ---------------------------------------------------------------------------------------- comparison
+
+
+def messages_equal(a: object, b: object) -> bool:
+    """Deep equality of decoded messages (rosbags or mcap_ros2 objects), NaN equal to NaN."""
+    import numpy as np
+
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a_arr, b_arr = np.asarray(a), np.asarray(b)
+        if a_arr.shape != b_arr.shape:
+            return False
+        if a_arr.dtype.kind == "f":
+            return bool(np.array_equal(a_arr, b_arr, equal_nan=True))
+        return bool(np.array_equal(a_arr, b_arr))
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(messages_equal(x, y) for x, y in zip(a, b))
+    fields_a = getattr(a, "__dataclass_fields__", None)
+    if fields_a is not None:
+        names = [n for n in fields_a if not n.startswith("__")]
+        return all(messages_equal(getattr(a, n), getattr(b, n, None)) for n in names)
+    return a == b
+
+
+def decoded_topic(bag: Path, msgtype: str) -> list[object]:
+    """All messages of one type in a bag, decoded with rosbags, in recorded order."""
+    reader = open_reader(bag)
+    try:
+        conns = [c for c in reader.connections if c.msgtype == msgtype]
+        return [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
+    finally:
+        reader.close()
+
+
+def compare_with_recorded(recorded: Path, replayed: Path) -> dict[str, tuple[int, int, int]]:
+    """Per output type: (recorded count, replayed count, index of the first difference or -1)."""
+    result = {}
+    for msgtype in (ROTOR_STATE, ALERT):
+        a, b = decoded_topic(recorded, msgtype), decoded_topic(replayed, msgtype)
+        first = next((i for i, (x, y) in enumerate(zip(a, b)) if not messages_equal(x, y)), -1)
+        if first < 0 and len(a) != len(b):
+            first = min(len(a), len(b))
+        result[msgtype] = (len(a), len(b), first)
+    return result

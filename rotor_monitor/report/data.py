@@ -1,0 +1,409 @@
+"""A session bag read into arrays: RotorState time series, alerts, Campbell diagram, session info.
+
+Reads with ``rosbags`` only (the bag's own ``ros2msg`` schemas decode the messages), so a report
+needs no rclpy and works on any machine with the pinned wheels. A bag that cannot be opened, or
+that breaks part-way, gives a :class:`~rotor_monitor.recording.repair.BagError` saying how much was
+readable and how to repair it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from rotor_monitor.config import Config, parse_config, parse_config_text, safe_load
+from rotor_monitor.errors import ConfigError
+from rotor_monitor.recording.reader import open_reader, read_session_info
+from rotor_monitor.recording.repair import BagError
+
+ROTOR_STATE = "rotor_monitor_msgs/msg/RotorState"
+ALERT = "rotor_monitor_msgs/msg/Alert"
+CAMPBELL = "rotor_monitor_msgs/msg/CampbellDiagram"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
+SPEED_TYPES = ("std_msgs/msg/Float64", "sensor_msgs/msg/JointState")
+LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
+OVERRIDES_MARK = "# ROS parameter overrides applied by rotor_monitor:"
+NS = 1_000_000_000
+NEAREST = 2  # nearest modes kept per sample
+K_KEYS = ("kxx_n_m", "kxy_n_m", "kyx_n_m", "kyy_n_m")
+C_KEYS = ("cxx_n_s_m", "cxy_n_s_m", "cyx_n_s_m", "cyy_n_s_m")
+
+
+@dataclass(frozen=True)
+class AlertRow:
+    """One recorded Alert message (a raise, change or clear)."""
+
+    t_s: float  # from the session start
+    stamp_ns: int
+    level: int
+    overall_level: int
+    concern: str
+    code: str
+    active: bool
+    message: str
+    speed_rad_s: float
+    critical_rad_s: float  # NaN without a critical
+    critical_whirl: str
+    margin_pct: float
+    required_margin_pct: float
+    time_to_critical_s: float
+    dwell_s: float
+
+    @property
+    def level_name(self) -> str:
+        return LEVEL_NAMES[self.level] if 0 <= self.level < len(LEVEL_NAMES) else str(self.level)
+
+
+@dataclass(frozen=True)
+class BearingSeries:
+    """One bearing's linearised coefficients at every recorded sample where the model applied."""
+
+    node: int
+    model: str
+    speed_rad_s: np.ndarray
+    eccentricity_ratio: np.ndarray
+    stiffness_n_m: dict[str, np.ndarray]  # kxx, kxy, kyx, kyy
+    damping_n_s_m: dict[str, np.ndarray]  # cxx, cxy, cyx, cyy
+
+
+@dataclass(frozen=True)
+class CampbellData:
+    """The recorded CampbellDiagram message, as plain arrays."""
+
+    rotor_name: str
+    config_sha256: str
+    speeds_rad_s: np.ndarray
+    orders: tuple[float, ...]
+    branches: tuple[tuple[int, str, np.ndarray, np.ndarray, np.ndarray], ...]  # id, whirl, f, zeta, delta
+    criticals: tuple[dict, ...]  # CriticalSpeed fields
+    min_damping_ratio: np.ndarray
+    min_log_decrement: np.ndarray
+    instability_onset_rad_s: float  # NaN: none
+
+
+@dataclass(frozen=True)
+class SessionData:
+    """Everything a report shows, read from one bag. Times in s from the first sample."""
+
+    bag: Path
+    topics: dict[str, tuple[str, int]]  # topic -> (type, message count)
+    start_ns: int
+    t_s: np.ndarray
+    speed_raw_rad_s: np.ndarray
+    speed_filtered_rad_s: np.ndarray
+    acceleration_rad_s2: np.ndarray
+    model_applies: np.ndarray
+    level: np.ndarray
+    proximity_level: np.ndarray
+    stability_level: np.ndarray
+    input_level: np.ndarray
+    min_log_decrement: np.ndarray
+    mode_frequency_rad_s: np.ndarray  # (n, NEAREST), NaN where absent
+    mode_damping_ratio: np.ndarray  # (n, NEAREST)
+    mode_whirl: tuple[tuple[str, ...], ...]
+    critical_below_rad_s: np.ndarray
+    critical_above_rad_s: np.ndarray
+    margin_below_pct: np.ndarray
+    margin_above_pct: np.ndarray
+    required_below_pct: np.ndarray
+    required_above_pct: np.ndarray
+    bearings: tuple[BearingSeries, ...]
+    alerts: tuple[AlertRow, ...]
+    campbell: CampbellData | None
+    config_text: str | None
+    config: Config | None
+    config_note: str  # why config is None, or ""
+    software_version: str
+    config_sha256: str
+    session: str
+    speed_samples: int
+    diagnostics_messages: int
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def samples(self) -> int:
+        return int(self.t_s.size)
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0]) if self.t_s.size else 0.0
+
+    def time_in_level_s(self) -> dict[str, float]:
+        """Time spent at each overall level (each sample holds until the next one)."""
+        out = dict.fromkeys(LEVEL_NAMES, 0.0)
+        if self.t_s.size < 2:
+            return out
+        dt = np.diff(self.t_s)
+        for i, name in enumerate(LEVEL_NAMES):
+            out[name] = float(dt[self.level[:-1] == i].sum())
+        return out
+
+
+def effective_config(text: str, source: str) -> Config:
+    """The recorded config, with the node's parameter overrides (stored as a trailing comment block)."""
+    config = parse_config_text(text, source=source)
+    if OVERRIDES_MARK not in text:
+        return config
+    block = text.split(OVERRIDES_MARK, 1)[1]
+    lines = [line[2:] if line.startswith("# ") else line.lstrip("#") for line in block.splitlines() if line.strip()]
+    try:
+        overrides = yaml.safe_load("\n".join(lines)) or {}
+    except yaml.YAMLError:
+        return config
+    if not isinstance(overrides, dict) or not isinstance(overrides.get("monitor"), dict):
+        return config
+    data = safe_load(text)  # the config module's loader (YAML 1.2 numbers such as 2.0e11)
+    section = dict(data.get("monitor") or {})
+    section.update(overrides["monitor"])
+    data["monitor"] = section
+    return parse_config(data, source=source, text=text)
+
+
+def _f(value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
+class _States:
+    """Column accumulator for RotorState messages."""
+
+    def __init__(self) -> None:
+        self.cols: dict[str, list] = {
+            k: []
+            for k in (
+                "stamp", "raw", "filt", "acc", "applies", "level", "prox", "stab", "inp", "mld",
+                "cb", "ca", "mb", "ma", "rb", "ra",
+            )
+        }  # fmt: skip
+        self.freq: list[list[float]] = []
+        self.zeta: list[list[float]] = []
+        self.whirl: list[tuple[str, ...]] = []
+        self.bearings: dict[int, dict[str, list]] = {}
+        self.models: dict[int, str] = {}
+
+    def add(self, msg: object) -> None:
+        c = self.cols
+        stamp = msg.header.stamp  # type: ignore[attr-defined]
+        c["stamp"].append(int(stamp.sec) * NS + int(stamp.nanosec))
+        c["raw"].append(_f(msg.speed_raw_rad_s))  # type: ignore[attr-defined]
+        c["filt"].append(_f(msg.speed_filtered_rad_s))  # type: ignore[attr-defined]
+        c["acc"].append(_f(msg.acceleration_rad_s2))  # type: ignore[attr-defined]
+        c["applies"].append(bool(msg.model_applies))  # type: ignore[attr-defined]
+        c["level"].append(int(msg.level))  # type: ignore[attr-defined]
+        c["prox"].append(int(msg.proximity_level))  # type: ignore[attr-defined]
+        c["stab"].append(int(msg.stability_level))  # type: ignore[attr-defined]
+        c["inp"].append(int(msg.input_level))  # type: ignore[attr-defined]
+        c["mld"].append(_f(msg.min_log_decrement))  # type: ignore[attr-defined]
+        below = msg.critical_below if msg.has_critical_below else None  # type: ignore[attr-defined]
+        above = msg.critical_above if msg.has_critical_above else None  # type: ignore[attr-defined]
+        c["cb"].append(_f(below.speed_rad_s) if below is not None else math.nan)
+        c["ca"].append(_f(above.speed_rad_s) if above is not None else math.nan)
+        c["mb"].append(_f(below.actual_margin_pct) if below is not None else math.nan)
+        c["ma"].append(_f(above.actual_margin_pct) if above is not None else math.nan)
+        c["rb"].append(_f(below.required_margin_pct) if below is not None else math.nan)
+        c["ra"].append(_f(above.required_margin_pct) if above is not None else math.nan)
+        modes = list(msg.nearest_modes)[:NEAREST]  # type: ignore[attr-defined]
+        self.freq.append([_f(m.frequency_rad_s) for m in modes] + [math.nan] * (NEAREST - len(modes)))
+        self.zeta.append([_f(m.damping_ratio) for m in modes] + [math.nan] * (NEAREST - len(modes)))
+        self.whirl.append(tuple(str(m.whirl) for m in modes))
+        if msg.model_applies:  # type: ignore[attr-defined]
+            for b in msg.bearings:  # type: ignore[attr-defined]
+                node = int(b.node)
+                cols = self.bearings.setdefault(node, {k: [] for k in ("speed", "ecc", *K_KEYS, *C_KEYS)})
+                self.models[node] = str(b.model)
+                cols["speed"].append(c["filt"][-1])
+                cols["ecc"].append(_f(b.eccentricity_ratio))
+                for key in (*K_KEYS, *C_KEYS):
+                    cols[key].append(_f(getattr(b, key)))
+
+
+def _alert_row(msg: object, start_ns: int) -> AlertRow:
+    stamp = msg.header.stamp  # type: ignore[attr-defined]
+    stamp_ns = int(stamp.sec) * NS + int(stamp.nanosec)
+    critical = msg.critical if msg.has_critical else None  # type: ignore[attr-defined]
+    return AlertRow(
+        t_s=(stamp_ns - start_ns) / NS,
+        stamp_ns=stamp_ns,
+        level=int(msg.level),  # type: ignore[attr-defined]
+        overall_level=int(msg.overall_level),  # type: ignore[attr-defined]
+        concern=str(msg.concern),  # type: ignore[attr-defined]
+        code=str(msg.code),  # type: ignore[attr-defined]
+        active=bool(msg.active),  # type: ignore[attr-defined]
+        message=str(msg.message),  # type: ignore[attr-defined]
+        speed_rad_s=_f(msg.speed_rad_s),  # type: ignore[attr-defined]
+        critical_rad_s=_f(critical.speed_rad_s) if critical is not None else math.nan,
+        critical_whirl=str(critical.whirl) if critical is not None else "",
+        margin_pct=_f(msg.margin_pct),  # type: ignore[attr-defined]
+        required_margin_pct=_f(msg.required_margin_pct),  # type: ignore[attr-defined]
+        time_to_critical_s=_f(msg.time_to_critical_s),  # type: ignore[attr-defined]
+        dwell_s=_f(msg.dwell_s),  # type: ignore[attr-defined]
+    )
+
+
+def _campbell(msg: object) -> CampbellData:
+    def arr(values: object) -> np.ndarray:
+        return np.asarray(values, dtype=float).copy()
+
+    criticals = []
+    for c in msg.critical_speeds:  # type: ignore[attr-defined]
+        criticals.append(
+            {
+                "speed_rad_s": _f(c.speed_rad_s),
+                "order": _f(c.order),
+                "order_label": str(c.order_label),
+                "branch": int(c.branch),
+                "whirl": str(c.whirl),
+                "frequency_rad_s": _f(c.frequency_rad_s),
+                "damping_ratio": _f(c.damping_ratio),
+                "log_decrement": _f(c.log_decrement),
+                "amplification_factor": _f(c.amplification_factor),
+                "required_margin_pct": _f(c.required_margin_pct),
+            }
+        )
+    return CampbellData(
+        rotor_name=str(msg.rotor_name),  # type: ignore[attr-defined]
+        config_sha256=str(msg.config_sha256),  # type: ignore[attr-defined]
+        speeds_rad_s=arr(msg.speeds_rad_s),  # type: ignore[attr-defined]
+        orders=tuple(float(o) for o in msg.orders),  # type: ignore[attr-defined]
+        branches=tuple(
+            (int(b.id), str(b.whirl), arr(b.frequency_rad_s), arr(b.damping_ratio), arr(b.log_decrement))
+            for b in msg.branches  # type: ignore[attr-defined]
+        ),
+        criticals=tuple(criticals),
+        min_damping_ratio=arr(msg.min_damping_ratio),  # type: ignore[attr-defined]
+        min_log_decrement=arr(msg.min_log_decrement),  # type: ignore[attr-defined]
+        instability_onset_rad_s=_f(msg.instability_onset_rad_s),  # type: ignore[attr-defined]
+    )
+
+
+def read_session(bag: Path) -> SessionData:
+    """Read a session bag (rosbag2, MCAP or sqlite3) into a SessionData.
+
+    Raises BagError when the bag cannot be opened, breaks while being read (saying how many
+    messages were readable and up to when), or holds no RotorState at all.
+    """
+    bag = Path(bag)
+    reader = open_reader(bag)
+    states = _States()
+    alert_msgs: list[object] = []
+    campbell_msg: object | None = None
+    speed_samples = 0
+    diagnostics = 0
+    read_count = 0
+    last_ns = 0
+    warnings: list[str] = []
+    try:
+        topics = {c.topic: (c.msgtype, int(c.msgcount)) for c in reader.connections}
+        wanted = [c for c in reader.connections if c.msgtype in (ROTOR_STATE, ALERT, CAMPBELL)]
+        for conn in reader.connections:
+            if conn.msgtype in SPEED_TYPES:
+                speed_samples += int(conn.msgcount)
+            elif conn.msgtype == DIAGNOSTICS:
+                diagnostics += int(conn.msgcount)
+        try:
+            for conn, timestamp, raw in reader.messages(connections=wanted):
+                msg = reader.deserialize(raw, conn.msgtype)
+                if conn.msgtype == ROTOR_STATE:
+                    states.add(msg)
+                elif conn.msgtype == ALERT:
+                    alert_msgs.append(msg)
+                else:
+                    campbell_msg = msg
+                read_count += 1
+                last_ns = timestamp
+        except Exception as exc:
+            start = reader.start_time if reader.start_time < 2**63 else 0
+            upto = f" up to t={(last_ns - start) / NS:.3f} s" if read_count else ""
+            raise BagError(
+                f"cannot read bag {bag} to the end: {type(exc).__name__}: {exc}. Readable: {read_count} "
+                f"monitor messages ({len(states.cols['stamp'])} RotorState, {len(alert_msgs)} Alert){upto}. "
+                f"If it is a torn recording, `rotor-monitor bag repair {bag}` rebuilds a clean bag "
+                "from the readable part"
+            ) from exc
+    finally:
+        with contextlib.suppress(Exception):
+            reader.close()
+    if not states.cols["stamp"]:
+        have = ", ".join(f"{t} ({m}, {n})" for t, (m, n) in sorted(topics.items())) or "none"
+        raise BagError(f"{bag} holds no {ROTOR_STATE} messages: nothing to report (topics: {have})")
+
+    order = np.argsort(np.asarray(states.cols["stamp"], dtype=np.int64), kind="stable")
+    stamps = np.asarray(states.cols["stamp"], dtype=np.int64)[order]
+    start_ns = int(stamps[0])
+
+    def col(name: str, dtype: type = float) -> np.ndarray:
+        return np.asarray(states.cols[name], dtype=dtype)[order]
+
+    bearings = []
+    for node in sorted(states.bearings):
+        cols = states.bearings[node]
+        bearings.append(
+            BearingSeries(
+                node=node,
+                model=states.models[node],
+                speed_rad_s=np.asarray(cols["speed"]),
+                eccentricity_ratio=np.asarray(cols["ecc"]),
+                stiffness_n_m={k[:3]: np.asarray(cols[k]) for k in K_KEYS},
+                damping_n_s_m={k[:3]: np.asarray(cols[k]) for k in C_KEYS},
+            )
+        )
+    alerts = sorted((_alert_row(m, start_ns) for m in alert_msgs), key=lambda a: a.stamp_ns)
+
+    info = read_session_info(bag)
+    config: Config | None = None
+    note = ""
+    if info.config_text:
+        try:
+            config = effective_config(info.config_text, source=f"{bag} (recorded config)")
+        except ConfigError as exc:
+            note = f"the recorded config does not parse with this version: {exc}"
+    else:
+        note = "the bag carries no rotor config"
+    if note:
+        warnings.append(note)
+    campbell = _campbell(campbell_msg) if campbell_msg is not None else None
+    if campbell is None:
+        warnings.append("the bag holds no Campbell diagram message")
+    return SessionData(
+        bag=bag,
+        topics=topics,
+        start_ns=start_ns,
+        t_s=(stamps - start_ns) / NS,
+        speed_raw_rad_s=col("raw"),
+        speed_filtered_rad_s=col("filt"),
+        acceleration_rad_s2=col("acc"),
+        model_applies=col("applies", bool),
+        level=col("level", int),
+        proximity_level=col("prox", int),
+        stability_level=col("stab", int),
+        input_level=col("inp", int),
+        min_log_decrement=col("mld"),
+        mode_frequency_rad_s=np.asarray(states.freq, dtype=float)[order],
+        mode_damping_ratio=np.asarray(states.zeta, dtype=float)[order],
+        mode_whirl=tuple(states.whirl[i] for i in order),
+        critical_below_rad_s=col("cb"),
+        critical_above_rad_s=col("ca"),
+        margin_below_pct=col("mb"),
+        margin_above_pct=col("ma"),
+        required_below_pct=col("rb"),
+        required_above_pct=col("ra"),
+        bearings=tuple(bearings),
+        alerts=tuple(alerts),
+        campbell=campbell,
+        config_text=info.config_text,
+        config=config,
+        config_note=note,
+        software_version=info.software_version,
+        config_sha256=info.config_sha256,
+        session=info.session or bag.name,
+        speed_samples=speed_samples,
+        diagnostics_messages=diagnostics,
+        warnings=tuple(warnings),
+    )

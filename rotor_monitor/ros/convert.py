@@ -1,0 +1,243 @@
+"""Engine value objects -> ROS messages (RotorState, Alert, CampbellDiagram, DiagnosticStatus).
+
+Pure functions of their inputs: the node calls them, the tests call them on the engine's own
+output to check that what arrives over DDS is what the engine computed. Units stay SI (rad/s);
+``speed_rpm`` fields are the one convenience conversion.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rotor_monitor_msgs.msg import Alert as AlertMsg
+from rotor_monitor_msgs.msg import (
+    BearingState,
+    CampbellBranch,
+    CampbellDiagram,
+    CriticalSpeed,
+    RotorState,
+    WhirlMode,
+)
+from std_msgs.msg import Header
+
+from rotor_monitor.engine.state import Alert, Concern, CriticalProximity, Level, ModeView, MonitorState
+from rotor_monitor.physics.types import BearingCoefficients, Mode
+from rotor_monitor.physics.types import CriticalSpeed as CriticalSpeedValue
+
+NAN = float("nan")
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+_NS = 1_000_000_000
+
+
+def nan_if_none(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def stamp_msg(stamp_ns: int) -> Time:
+    """builtin_interfaces/Time of a stamp in ns (since the epoch of the clock used)."""
+    sec, nanosec = divmod(int(stamp_ns), _NS)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_ns_of(stamp: Time) -> int:
+    return stamp.sec * _NS + stamp.nanosec
+
+
+def header(stamp_ns: int, frame_id: str = "") -> Header:
+    return Header(stamp=stamp_msg(stamp_ns), frame_id=frame_id)
+
+
+def _whirl(value: object) -> str:
+    return str(getattr(value, "value", value))
+
+
+def bearing_msg(b: BearingCoefficients) -> BearingState:
+    k, c = b.stiffness_n_m, b.damping_n_s_m
+    return BearingState(
+        node=int(b.node),
+        model=str(b.model),
+        eccentricity_ratio=float(b.eccentricity_ratio),
+        attitude_angle_rad=float(b.attitude_angle_rad),
+        static_load_n=float(math.hypot(float(b.static_load_n[0]), float(b.static_load_n[1]))),
+        kxx_n_m=float(k[0, 0]),
+        kxy_n_m=float(k[0, 1]),
+        kyx_n_m=float(k[1, 0]),
+        kyy_n_m=float(k[1, 1]),
+        cxx_n_s_m=float(c[0, 0]),
+        cxy_n_s_m=float(c[0, 1]),
+        cyx_n_s_m=float(c[1, 0]),
+        cyy_n_s_m=float(c[1, 1]),
+    )
+
+
+def mode_msg(mode: Mode, nearest_order: float = NAN, order_separation_pct: float = NAN) -> WhirlMode:
+    return WhirlMode(
+        branch=int(mode.branch),
+        frequency_rad_s=float(mode.frequency_rad_s),
+        frequency_hz=float(mode.frequency_rad_s) / (2.0 * math.pi),
+        damping_ratio=float(mode.damping_ratio),
+        log_decrement=float(mode.log_decrement),
+        real_part_1_s=float(complex(mode.eigenvalue).real),
+        whirl=_whirl(mode.whirl),
+        nearest_order=float(nearest_order),
+        order_separation_pct=float(order_separation_pct),
+    )
+
+
+def mode_view_msg(view: ModeView) -> WhirlMode:
+    return mode_msg(view.mode, view.nearest_order, view.order_separation_pct)
+
+
+def critical_msg(
+    critical: CriticalSpeedValue,
+    order_label: str = "",
+    required_margin_pct: float = NAN,
+    actual_margin_pct: float = NAN,
+) -> CriticalSpeed:
+    speed = float(critical.speed_rad_s)
+    return CriticalSpeed(
+        speed_rad_s=speed,
+        speed_rpm=speed * RAD_S_TO_RPM,
+        order=float(critical.order),
+        order_label=order_label or f"{float(critical.order):g}x",
+        branch=int(critical.branch),
+        whirl=_whirl(critical.whirl),
+        frequency_rad_s=float(critical.frequency_rad_s),
+        damping_ratio=float(critical.damping_ratio),
+        log_decrement=float(critical.log_decrement),
+        amplification_factor=float(critical.amplification_factor),
+        required_margin_pct=float(required_margin_pct),
+        actual_margin_pct=float(actual_margin_pct),
+    )
+
+
+def proximity_msg(p: CriticalProximity) -> CriticalSpeed:
+    return critical_msg(p.critical, p.order_label, p.required_margin_pct, p.actual_margin_pct)
+
+
+def rotor_state_msg(state: MonitorState, frame_id: str = "") -> RotorState:
+    """RotorState for one accepted sample (stamp: the sample's time)."""
+    levels = state.levels
+    msg = RotorState(
+        header=header(state.stamp_ns, frame_id),
+        speed_raw_rad_s=float(state.speed_raw_rad_s),
+        speed_filtered_rad_s=float(state.speed_filtered_rad_s),
+        acceleration_rad_s2=float(state.acceleration_rad_s2),
+        model_applies=bool(state.model_applies),
+        model_note=str(state.model_note),
+        bearings=[bearing_msg(b) for b in state.bearings],
+        nearest_modes=[mode_view_msg(v) for v in state.nearest_modes],
+        min_log_decrement=float(state.min_log_decrement),
+        instability_onset_rad_s=float(state.instability_onset_rad_s),
+        level=int(state.level),
+        proximity_level=int(levels.get(Concern.PROXIMITY, Level.OK)),
+        stability_level=int(levels.get(Concern.STABILITY, Level.OK)),
+        input_level=int(levels.get(Concern.SPEED_INPUT, Level.OK)),
+        active_alerts=[a.code for a in state.active_alerts],
+        samples_accepted=int(state.samples_accepted),
+        samples_rejected=int(state.samples_rejected),
+    )
+    if state.critical_below is not None:
+        msg.has_critical_below = True
+        msg.critical_below = proximity_msg(state.critical_below)
+    if state.critical_above is not None:
+        msg.has_critical_above = True
+        msg.critical_above = proximity_msg(state.critical_above)
+    return msg
+
+
+def alert_msg(alert: Alert, overall_level: int, order_label: str = "", frame_id: str = "") -> AlertMsg:
+    """Alert message for one raised/changed/cleared alert; ``overall_level`` after the change."""
+    msg = AlertMsg(
+        header=header(alert.stamp_ns, frame_id),
+        level=int(alert.level),
+        overall_level=int(overall_level),
+        concern=str(alert.concern),
+        code=str(alert.code),
+        active=bool(alert.active),
+        message=str(alert.message),
+        speed_rad_s=float(alert.speed_rad_s),
+        margin_pct=float(alert.margin_pct),
+        required_margin_pct=float(alert.required_margin_pct),
+        time_to_critical_s=float(alert.time_to_critical_s),
+        dwell_s=float(alert.dwell_s),
+    )
+    if alert.critical is not None:
+        msg.has_critical = True
+        msg.critical = critical_msg(alert.critical, order_label, alert.required_margin_pct, alert.margin_pct)
+    if alert.mode is not None:
+        msg.has_mode = True
+        msg.mode = mode_msg(alert.mode)
+    return msg
+
+
+def _floats(values: Iterable[float]) -> list[float]:
+    return [float(v) for v in values]
+
+
+def campbell_msg(
+    campbell: object,
+    *,
+    rotor_name: str,
+    config_sha256: str,
+    stamp_ns: int,
+    order_labels: Mapping[float, str] | None = None,
+    required_margins_pct: Sequence[float] | None = None,
+    frame_id: str = "",
+) -> CampbellDiagram:
+    """CampbellDiagram of a CampbellResult (rotor_monitor.physics.campbell).
+
+    ``required_margins_pct`` (one per critical speed, API 684) come from the engine when it
+    offers them; NaN otherwise. ``actual_margin_pct`` is NaN: there is no running speed here.
+    """
+    labels = dict(order_labels or {})
+    criticals = list(getattr(campbell, "critical_speeds", ()))
+    margins = list(required_margins_pct) if required_margins_pct is not None else [NAN] * len(criticals)
+    return CampbellDiagram(
+        header=header(stamp_ns, frame_id),
+        rotor_name=rotor_name,
+        config_sha256=config_sha256,
+        speeds_rad_s=_floats(campbell.speeds_rad_s),
+        orders=_floats(campbell.orders),
+        branches=[
+            CampbellBranch(
+                id=int(b.id),
+                whirl=_whirl(b.whirl),
+                frequency_rad_s=_floats(b.frequency_rad_s),
+                damping_ratio=_floats(b.damping_ratio),
+                log_decrement=_floats(b.log_decrement),
+            )
+            for b in campbell.branches
+        ],
+        critical_speeds=[critical_msg(c, labels.get(float(c.order), ""), m) for c, m in zip(criticals, margins)],
+        min_damping_ratio=_floats(campbell.min_damping_ratio),
+        min_log_decrement=_floats(campbell.min_log_decrement),
+        instability_onset_rad_s=nan_if_none(campbell.instability_onset_rad_s),
+    )
+
+
+def _text(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def diagnostic_status(
+    name: str, level: int, message: str, hardware_id: str, values: Mapping[str, object]
+) -> DiagnosticStatus:
+    """One DiagnosticStatus with key/value pairs (what diagnostic_aggregator and Foxglove read).
+
+    STALE (3) is sent as diagnostic_msgs' STALE byte value 3.
+    """
+    return DiagnosticStatus(
+        level=bytes([int(level)]),
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()],
+    )

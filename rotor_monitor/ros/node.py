@@ -1,0 +1,542 @@
+"""RotorMonitorNode: the monitor engine on ROS 2 (speed in; state, alerts, Campbell, diagnostics out).
+
+One node per pump. The speed callback is the hot path (up to 1 kHz): the subscription is raw, so the
+recorder gets the CDR exactly as received and Float64 is decoded without a deserialize; then one
+``engine.process`` and one RotorState publish. Everything else (diagnostics, staleness) runs on timers.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
+from rotor_monitor_msgs.msg import Alert as AlertMsg
+from rotor_monitor_msgs.msg import CampbellDiagram, RotorState
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from rotor_monitor import __version__
+from rotor_monitor.engine.engine import MonitorEngine
+from rotor_monitor.engine.state import Alert, Concern, Level, MonitorState
+from rotor_monitor.errors import ConfigError, RotorMonitorError
+from rotor_monitor.ros import convert, qos
+from rotor_monitor.ros.params import (
+    RCLPY_PARAMETERS,
+    READ_ONLY,
+    SOURCE,
+    NodeSettings,
+    all_parameter_defaults,
+    describe,
+    load_rotor_config,
+    settings_from_values,
+)
+from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder
+
+NODE_NAME = "rotor_monitor"
+STALE_CHECK_PERIOD_S = 0.1
+DRAIN_LIMIT = 50  # queued speed samples handled per callback before timers get their turn
+STATUS_TITLES = {
+    Concern.PROXIMITY: "critical speed proximity",
+    Concern.STABILITY: "stability",
+    Concern.SPEED_INPUT: "speed input",
+    "recording": "recording",
+}
+
+
+class RotorMonitorNode(Node):
+    """Monitor one pump rotor. Raises ConfigError (naming the parameter) before creating any endpoint.
+
+    Args:
+        namespace: the pump's namespace (None: from ``--ros-args -r __ns:=...`` or the root).
+        node_name: the node's name (``rotor_monitor``).
+        engine_factory: builds the engine from a Config (for tests; default MonitorEngine).
+    """
+
+    def __init__(
+        self,
+        *,
+        namespace: str | None = None,
+        node_name: str = NODE_NAME,
+        context: Any = None,
+        engine_factory: Any = MonitorEngine,
+        cli_args: Sequence[str] | None = None,
+    ) -> None:
+        super().__init__(
+            node_name,
+            namespace=namespace,
+            context=context,
+            cli_args=list(cli_args) if cli_args is not None else None,
+            allow_undeclared_parameters=False,
+            automatically_declare_parameters_from_overrides=False,
+        )
+        self._recorder: Any = None
+        self._subscription: Any = None
+        self._closed = False
+        try:
+            self._setup(engine_factory)
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------------ set-up
+
+    def _setup(self, engine_factory: Any) -> None:
+        self._engine_factory = engine_factory
+        self._check_unknown_overrides()
+        values, config = self._declare_parameters()
+        settings = settings_from_values(values, config, self.get_namespace())
+        engine = engine_factory(settings.config)
+        self.settings: NodeSettings = settings
+        self.engine: MonitorEngine = engine
+        self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
+        self._set_bad_hold(settings)
+        self._frame_id = settings.frame_id
+        self._status_prefix = f"{self.get_fully_qualified_name().lstrip('/')}: "
+
+        # Counters read by diagnostics (cheap ints; the callback only increments).
+        self._received = 0
+        self._decode_errors: dict[str, int] = {}
+        self._last_bad_reason = ""
+        self._last_speed_rad_s = float("nan")
+        self._last_sample_ns = 0
+        self._received_at_last_diag = 0
+        self._bad_at_last_diag = 0
+        self._last_diag_ns = time.monotonic_ns()
+        self._states_published = 0
+        self._alerts_published = 0
+        self._last_state: MonitorState | None = None
+        self._last_bad_mono_ns = -(2**62)
+        self._last_seq = 0
+        self._lost = 0
+        self._lost_at_last_diag = 0
+
+        if settings.recording.enabled:
+            self._recorder = self._start_recorder(settings)
+
+        self._state_pub = self.create_publisher(RotorState, "~/state", qos.STATE)
+        self._alert_pub = self.create_publisher(AlertMsg, "~/alerts", qos.ALERTS)
+        self._campbell_pub = self.create_publisher(CampbellDiagram, "~/campbell", qos.CAMPBELL)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
+        speed_cls = Float64 if settings.speed_type == FLOAT64 else JointState
+        self._subscription = self.create_subscription(
+            speed_cls, settings.speed_topic, self._on_speed, qos.SPEED_INPUT, raw=True
+        )
+        self.speed_topic = self._subscription.topic_name
+        if self._recorder is not None:
+            self._register_recorded_topics()
+
+        self._diag_timer = self.create_timer(settings.diagnostics_period_s, self.publish_diagnostics)
+        self._stale_timer = self.create_timer(STALE_CHECK_PERIOD_S, self._check_stale)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.publish_campbell()
+        for alert in engine.active_alerts():
+            self._publish_alert(alert)
+        self.publish_diagnostics()
+        crit = ", ".join(
+            f"{w.critical.speed_rad_s:.1f} rad/s ({w.label})" for w in getattr(engine, "watched_criticals", ())
+        )
+        self.get_logger().info(
+            f"monitoring {settings.config.rotor.name} on {self.speed_topic} ({settings.speed_type}, "
+            f"{settings.speed_unit}); watched critical speeds: {crit or 'none in range'}"
+        )
+
+    def _set_bad_hold(self, settings: NodeSettings) -> None:
+        """Speed input stays WARN this long after a bad sample (at least one diagnostics period)."""
+        hold_s = max(settings.config.monitor.bad_sample_hold_s, settings.diagnostics_period_s)
+        self._bad_hold_ns = int(hold_s * 1e9)
+
+    def _check_unknown_overrides(self) -> None:
+        """A parameter in --params-file / -p that this node does not know is an error, not ignored."""
+        overrides = getattr(self, "_parameter_overrides", {}) or {}
+        # monitor.* names come from MonitorConfig; compare against the full list.
+        from rotor_monitor.config import MonitorConfig
+        from rotor_monitor.ros.params import BASIC_PARAMETERS
+
+        known = set(BASIC_PARAMETERS) | {f"monitor.{name}" for name in MonitorConfig.__dataclass_fields__}
+        for name in overrides:
+            if name in known or name in RCLPY_PARAMETERS or name.startswith("qos_overrides."):
+                continue
+            raise ConfigError(
+                name, overrides[name].value, f"a known parameter of {NODE_NAME} (no such parameter)", SOURCE
+            )
+
+    def _declare_parameters(self) -> tuple[dict[str, Any], Any]:
+        dynamic = {"dynamic_typing": True}
+        rotor_config = self.declare_parameter(
+            "rotor_config", "", ParameterDescriptor(description=describe("rotor_config"), **dynamic)
+        ).value
+        config = load_rotor_config({"rotor_config": rotor_config})
+        values: dict[str, Any] = {"rotor_config": rotor_config}
+        for name, default in all_parameter_defaults(config).items():
+            if name == "rotor_config":
+                continue
+            descriptor = ParameterDescriptor(description=describe(name), read_only=name in READ_ONLY, **dynamic)
+            values[name] = self._value(self.declare_parameter(name, default, descriptor))
+        return values, config
+
+    @staticmethod
+    def _value(parameter: Parameter) -> Any:
+        value = parameter.value
+        if hasattr(value, "tolist"):
+            value = value.tolist()
+        if isinstance(value, tuple):
+            value = list(value)
+        return value
+
+    def _start_recorder(self, settings: NodeSettings) -> Any:
+        from rotor_monitor.recording.session import SessionRecorder
+
+        rec = settings.recording
+        try:
+            recorder = SessionRecorder(
+                rec.folder,
+                config_text=settings.config_text,
+                software_version=__version__,
+                max_bag_size_bytes=rec.max_bag_size_bytes,
+                max_bag_duration_s=rec.max_bag_duration_s,
+                compression=rec.compression,
+                custom_data={"rotor_monitor.node": self.get_fully_qualified_name()},
+            )
+        except (ValueError, OSError) as exc:
+            raise ConfigError(
+                "recording.folder", str(rec.folder), f"a usable recording set-up ({exc})", SOURCE
+            ) from None
+        status = recorder.status
+        if not status.ok:
+            # An unwritable folder (read-only, full) must not stop the monitoring: run on without a
+            # record; the recording status on /diagnostics is ERROR and says why (issue 8).
+            self.get_logger().error(f"recording.folder {rec.folder}: {status.message}; monitoring without recording")
+        return recorder
+
+    def _register_recorded_topics(self) -> None:
+        from rotor_monitor.recording.bagmeta import qos_profile_yaml
+
+        topics = (
+            (self.speed_topic, self.settings.speed_type, qos.SPEED_INPUT),
+            (self._state_pub.topic_name, "rotor_monitor_msgs/msg/RotorState", qos.STATE),
+            (self._alert_pub.topic_name, "rotor_monitor_msgs/msg/Alert", qos.ALERTS),
+            (self._campbell_pub.topic_name, "rotor_monitor_msgs/msg/CampbellDiagram", qos.CAMPBELL),
+            (self._diag_pub.topic_name, "diagnostic_msgs/msg/DiagnosticArray", qos.DIAGNOSTICS),
+        )
+        for topic, msgtype, profile in topics:
+            self._recorder.add_topic(topic, msgtype, qos_profile_yaml(**qos.recording_qos_kwargs(profile)))
+
+    # ------------------------------------------------------------------ hot path
+
+    def _on_speed(self, cdr: bytes, info: dict) -> None:
+        """Speed callback: this sample, then any already queued behind it (up to DRAIN_LIMIT).
+
+        Taking queued samples straight from the subscription skips one executor round per sample
+        (about 0.4 ms in rclpy), which is what lets the node catch up after a burst.
+        """
+        self._on_sample(cdr, info)
+        sub = self._subscription
+        for _ in range(DRAIN_LIMIT):
+            if sub is None:
+                return
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+            except Exception:  # destroyed while shutting down: the executor takes over again
+                return
+            if taken is None:
+                return
+            self._on_sample(taken[0], taken[1])
+
+    def _on_sample(self, cdr: bytes, info: dict) -> None:
+        """One speed sample: decode, record raw, process, publish. Never raises."""
+        self._received += 1
+        seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
+        if seq > 0:
+            # Gaps in the publisher's sequence numbers: samples lost before they reached this node
+            # (queue overflow when the node falls behind). A lower number: another publisher, resync.
+            gap = seq - self._last_seq - 1
+            if self._last_seq and 0 < gap < 1_000_000:
+                self._lost += gap
+            self._last_seq = seq
+        try:
+            sample = self._decoder.decode(cdr)
+            stamp_ns = info["source_timestamp"] if isinstance(info, dict) else 0
+            recorder = self._recorder
+            if recorder is not None:
+                recorder.write(self.speed_topic, info.get("received_timestamp", 0) or time.time_ns(), cdr)
+            if isinstance(sample, DecodeError):
+                self._decode_errors[sample.kind] = self._decode_errors.get(sample.kind, 0) + 1
+                self._bad_sample(sample.reason)
+                return
+            if sample.stamp_ns:
+                stamp_ns = sample.stamp_ns
+            result = self.engine.process(stamp_ns, sample.speed_rad_s)
+            if not isinstance(result, MonitorState):
+                self._bad_sample(f"{result.kind}: {result.reason}")
+                return
+            self._last_state = result
+            self._last_speed_rad_s = result.speed_raw_rad_s
+            self._last_sample_ns = result.stamp_ns
+            msg = convert.rotor_state_msg(result, self._frame_id)
+            self._state_pub.publish(msg)
+            self._states_published += 1
+            if recorder is not None:
+                recorder.write(self._state_pub.topic_name, time.time_ns(), serialize_message(msg))
+            if result.events:
+                for alert in result.events:
+                    self._publish_alert(alert, int(result.level))
+                self.publish_diagnostics()
+        except Exception as exc:  # a bug must not stop the monitor: count it, say it, go on
+            self._decode_errors["internal_error"] = self._decode_errors.get("internal_error", 0) + 1
+            self._last_bad_reason = f"internal error: {exc!r}"
+            self.get_logger().error(f"speed sample failed: {exc!r}", throttle_duration_sec=5.0)
+
+    def _bad_sample(self, reason: str) -> None:
+        """Note a bad sample; the first one after a clean spell is reported on diagnostics at once."""
+        self._last_bad_reason = reason
+        now = time.monotonic_ns()
+        fresh = now - self._last_bad_mono_ns > self._bad_hold_ns
+        self._last_bad_mono_ns = now
+        if fresh:
+            self.publish_diagnostics()
+
+    # ------------------------------------------------------------------ publishing
+
+    def _order_label(self, order: float) -> str:
+        for watched in self.settings.config.monitor.watched_orders:
+            if abs(watched.order - order) < 1e-9:
+                return watched.label
+        return ""
+
+    def _publish_alert(self, alert: Alert, overall_level: int | None = None) -> None:
+        if overall_level is None:
+            overall_level = int(max(self.engine.levels().values(), default=Level.OK))
+        label = self._order_label(alert.critical.order) if alert.critical is not None else ""
+        msg = convert.alert_msg(alert, overall_level, label, self._frame_id)
+        self._alert_pub.publish(msg)
+        self._alerts_published += 1
+        if self._recorder is not None:
+            self._recorder.write(self._alert_pub.topic_name, time.time_ns(), serialize_message(msg))
+
+    def publish_campbell(self) -> None:
+        """The Campbell diagram of the current config (transient-local: late joiners get it)."""
+        engine = self.engine
+        margins: dict[int, float] = {}
+        for watched in getattr(engine, "watched_criticals", ()):
+            # The larger of the two API 684 margins (below / above the running speed): conservative.
+            margins[id(watched.critical)] = max(watched.margin_if_below_pct, watched.margin_if_above_pct)
+        criticals = engine.campbell.critical_speeds
+        msg = convert.campbell_msg(
+            engine.campbell,
+            rotor_name=self.settings.config.rotor.name,
+            config_sha256=self.settings.config_sha256,
+            stamp_ns=self.get_clock().now().nanoseconds,
+            order_labels={w.order: w.label for w in self.settings.config.monitor.watched_orders},
+            required_margins_pct=[margins.get(id(c), float("nan")) for c in criticals],
+            frame_id=self._frame_id,
+        )
+        self._campbell_pub.publish(msg)
+        if self._recorder is not None:
+            self._recorder.write(self._campbell_pub.topic_name, time.time_ns(), serialize_message(msg))
+
+    def _check_stale(self) -> None:
+        try:
+            alerts = self.engine.check_stale(self.get_clock().now().nanoseconds)
+            if alerts:
+                for alert in alerts:
+                    self._publish_alert(alert)
+                self.publish_diagnostics()
+        except Exception as exc:
+            self.get_logger().error(f"stale check failed: {exc!r}", throttle_duration_sec=5.0)
+
+    def diagnostic_array(self) -> DiagnosticArray:
+        """One status per concern (proximity, stability, speed input, recording)."""
+        engine = self.engine
+        levels = engine.levels()
+        active = engine.active_alerts()
+        hw = self.settings.hardware_id
+        now_wall = time.monotonic_ns()
+        period_s = max((now_wall - self._last_diag_ns) / 1e9, 1e-9)
+        state = self._last_state
+
+        def messages(concern: str) -> str:
+            texts = [a.message for a in active if a.concern == concern]
+            return "; ".join(texts) if texts else "OK"
+
+        statuses = []
+        # Critical-speed proximity.
+        values: dict[str, object] = {"speed_rad_s": self._last_speed_rad_s}
+        if state is not None:
+            values["speed_filtered_rad_s"] = state.speed_filtered_rad_s
+            values["acceleration_rad_s2"] = state.acceleration_rad_s2
+            for side, prox in (("below", state.critical_below), ("above", state.critical_above)):
+                if prox is not None:
+                    values[f"critical_{side}_rad_s"] = prox.critical.speed_rad_s
+                    values[f"critical_{side}_order"] = prox.order_label
+                    values[f"critical_{side}_margin_pct"] = prox.actual_margin_pct
+                    values[f"critical_{side}_required_margin_pct"] = prox.required_margin_pct
+        values["watched_critical_speeds_rad_s"] = ", ".join(
+            f"{w.critical.speed_rad_s:.2f}" for w in getattr(engine, "watched_criticals", ())
+        )
+        values["active_alerts"] = ", ".join(a.code for a in active if a.concern == Concern.PROXIMITY)
+        statuses.append(
+            self._status(
+                Concern.PROXIMITY, levels.get(Concern.PROXIMITY, Level.OK), messages(Concern.PROXIMITY), hw, values
+            )
+        )
+        # Stability.
+        values = {
+            "min_log_decrement": state.min_log_decrement if state is not None else float("nan"),
+            "instability_onset_rad_s": convert.nan_if_none(engine.campbell.instability_onset_rad_s),
+            "model_applies": state.model_applies if state is not None else False,
+            "model_note": state.model_note if state is not None else "no sample yet",
+            "active_alerts": ", ".join(a.code for a in active if a.concern == Concern.STABILITY),
+        }
+        statuses.append(
+            self._status(
+                Concern.STABILITY, levels.get(Concern.STABILITY, Level.OK), messages(Concern.STABILITY), hw, values
+            )
+        )
+        # Speed input.
+        rejections = engine.rejection_counts()
+        bad_total = sum(rejections.values()) + sum(self._decode_errors.values())
+        bad_recent = bad_total - self._bad_at_last_diag
+        rate_hz = (self._received - self._received_at_last_diag) / period_s
+        level = levels.get(Concern.SPEED_INPUT, Level.OK)
+        message = messages(Concern.SPEED_INPUT)
+        if time.monotonic_ns() - self._last_bad_mono_ns <= self._bad_hold_ns:
+            level = max(level, Level.WARN)
+            kinds = {**rejections, **self._decode_errors}
+            message = (
+                f"bad speed samples: {bad_recent} since the last report ("
+                + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
+                + f" in all); last: {self._last_bad_reason}"
+                + ("" if message == "OK" else f"; {message}")
+            )
+        lost_recent = self._lost - self._lost_at_last_diag
+        if lost_recent > 0:
+            level = max(level, Level.WARN)
+            text = f"{lost_recent} speed samples lost since the last report (the node falls behind the input rate)"
+            message = text if message == "OK" else f"{message}; {text}"
+        if self._received == 0 and level == Level.OK:
+            message = "no speed sample received yet"
+        values = {
+            "topic": self.speed_topic,
+            "type": self.settings.speed_type,
+            "unit": self.settings.speed_unit,
+            "rate_hz": rate_hz,
+            "samples_received": self._received,
+            "samples_accepted": engine.samples_accepted,
+            "samples_bad": bad_total,
+            "samples_lost": self._lost,
+            "states_published": self._states_published,
+            "last_speed_rad_s": self._last_speed_rad_s,
+            "last_sample_age_s": (
+                (self.get_clock().now().nanoseconds - self._last_sample_ns) / 1e9
+                if self._last_sample_ns
+                else float("nan")
+            ),
+            "last_bad_reason": self._last_bad_reason,
+        }
+        for kind, count in sorted({**rejections, **self._decode_errors}.items()):
+            values[f"bad_{kind}"] = count
+        if self.settings.speed_type != FLOAT64:
+            values["joint_name"] = self.settings.joint_name
+        statuses.append(self._status(Concern.SPEED_INPUT, level, message, hw, values))
+        # Recording.
+        if self._recorder is None:
+            statuses.append(self._status("recording", Level.OK, "recording off", hw, {"enabled": False}))
+        else:
+            st = self._recorder.status
+            values = {
+                "enabled": True,
+                "path": str(st.path),
+                "messages_written": getattr(st, "messages_written", 0),
+                "bytes_written": getattr(st, "bytes_written", 0),
+                "messages_dropped": getattr(st, "messages_dropped", 0),
+            }
+            statuses.append(self._status("recording", Level.OK if st.ok else Level.ERROR, st.message, hw, values))
+        self._received_at_last_diag = self._received
+        self._bad_at_last_diag = bad_total
+        self._lost_at_last_diag = self._lost
+        self._last_diag_ns = now_wall
+        array = DiagnosticArray(status=statuses)
+        array.header.stamp = self.get_clock().now().to_msg()
+        return array
+
+    def _status(self, concern: str, level: int, message: str, hw: str, values: dict[str, object]) -> Any:
+        return convert.diagnostic_status(self._status_prefix + STATUS_TITLES[concern], level, message, hw, values)
+
+    def publish_diagnostics(self) -> None:
+        try:
+            msg = self.diagnostic_array()
+            self._diag_pub.publish(msg)
+            if self._recorder is not None:
+                self._recorder.write(self._diag_pub.topic_name, time.time_ns(), serialize_message(msg))
+        except Exception as exc:
+            self.get_logger().error(f"diagnostics failed: {exc!r}", throttle_duration_sec=5.0)
+
+    # ------------------------------------------------------------------ parameters at run time
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Validate a change as at start-up; a new config rebuilds the engine and republishes Campbell."""
+        changed = {p.name: self._value(p) for p in parameters}
+        if any(name in READ_ONLY for name in changed):
+            return SetParametersResult(successful=False, reason="read-only parameter (restart the node)")
+        values = {name: self._value(self.get_parameter(name)) for name in self._parameters}
+        values.update(changed)
+        try:
+            config = load_rotor_config(values) if "rotor_config" in changed else None
+            if config is not None:
+                # A new file: its monitor values replace the old file's unless set explicitly now.
+                from rotor_monitor.ros.params import monitor_parameter_defaults
+
+                old = monitor_parameter_defaults(self.settings.config.monitor)
+                new = monitor_parameter_defaults(config.monitor)
+                for name, value in new.items():
+                    if name not in changed and values.get(name) == old.get(name):
+                        values[name] = value
+            settings = settings_from_values(values, config or self._base_config(), self.get_namespace())
+            rebuild = settings.config_sha256 != self.settings.config_sha256
+            engine = self._engine_factory(settings.config) if rebuild else self.engine
+        except RotorMonitorError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.settings = settings
+        self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
+        self._set_bad_hold(settings)
+        if rebuild:
+            self.engine = engine
+            self._last_state = None
+            self.publish_campbell()
+            self.get_logger().info(f"config changed ({settings.config_sha256[:12]}): engine rebuilt")
+        if "diagnostics_period_s" in changed:
+            self._diag_timer.cancel()
+            self.destroy_timer(self._diag_timer)
+            self._diag_timer = self.create_timer(settings.diagnostics_period_s, self.publish_diagnostics)
+        return SetParametersResult(successful=True)
+
+    def _base_config(self) -> Any:
+        """The current config file's contents without parameter overrides."""
+        return load_rotor_config({"rotor_config": self._value(self.get_parameter("rotor_config"))})
+
+    # ------------------------------------------------------------------ shutdown
+
+    def close(self) -> None:
+        """Close the subscription first, then finish the recording, then the node. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._subscription is not None:
+            with contextlib.suppress(Exception):  # shutting down anyway
+                self.destroy_subscription(self._subscription)
+            self._subscription = None
+        if self._recorder is not None:
+            status = self._recorder.close()
+            self._recorder = None
+            with contextlib.suppress(Exception):  # logging may be gone at interpreter exit
+                self.get_logger().info(f"recording finished: {status.path} ({status.message})")
+        self.destroy_node()

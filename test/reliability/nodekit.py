@@ -1,0 +1,161 @@
+"""Shared parts of the node reliability tests and benchmarks: sample numbering, process figures, bags.
+
+Every speed sample k has a unique value ``speed_of(k)`` (a triangle wave through the first critical
+speed plus k * 1e-10 rad/s), so a state, a recorded message or a missing one names its sample.
+The node and its peers run in a test.ros.harness.RosNamespace; loadgen.py publishes, loadprobe.py
+listens; both are started with ``script(...)`` below.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+PYTHON = sys.executable
+
+LOW_RAD_S, HIGH_RAD_S = 100.0, 220.0  # through the default rotor's 1x criticals near 155 rad/s
+PERIOD_SAMPLES = 20_000  # one triangle up and down (20 s at 1 kHz)
+TAG_RAD_S = 1e-10  # per sample index: makes every value unique (quantized wave + tag)
+STATE_TOPIC = "/rotor_monitor/state"
+_F64 = struct.Struct("<d")
+_U32 = struct.Struct("<I")
+
+
+def speed_of(k: int, period: int = PERIOD_SAMPLES) -> float:
+    """Speed of sample k (rad/s): a triangle wave quantized to 1e-3 rad/s plus k * 1e-10 rad/s."""
+    phase = (k % period) / period
+    tri = LOW_RAD_S + (HIGH_RAD_S - LOW_RAD_S) * (1.0 - abs(2.0 * phase - 1.0))
+    return round(tri, 3) + k * TAG_RAD_S
+
+
+def index_of(speed: float, period: int = PERIOD_SAMPLES, hint: int | None = None) -> int:
+    """Sample index of a speed value (exact inverse of speed_of, searched near ``hint``)."""
+    guess = round((speed - round(speed, 3)) / TAG_RAD_S) if hint is None else hint
+    for k in (guess, *range(max(guess - 50, 0), guess + 50)):
+        if k >= 0 and speed_of(k, period) == speed:
+            return k
+    return -1
+
+
+def indices_of(speeds: list[float], period: int = PERIOD_SAMPLES) -> list[int]:
+    """Indices of a sequence of speeds in publication order (each search starts at the last one)."""
+    out: list[int] = []
+    expected = 0
+    table: dict[float, int] | None = None
+    for speed in speeds:
+        if speed_of(expected, period) == speed:
+            k = expected
+        else:
+            if table is None:
+                top = max(len(speeds) * 4, 100_000)
+                table = {speed_of(i, period): i for i in range(top)}
+            k = table.get(speed, -1)
+        out.append(k)
+        expected = k + 1 if k >= 0 else expected
+    return out
+
+
+def speed_of_float64_cdr(cdr: bytes) -> float:
+    """std_msgs/Float64 CDR (little-endian): the 4-byte encapsulation header, then the double."""
+    return _F64.unpack_from(cdr, 4)[0] if len(cdr) >= 12 else float("nan")
+
+
+def rotor_state_stamp_and_speed(cdr: bytes) -> tuple[int, float]:
+    """header.stamp (ns) and speed_raw_rad_s of a RotorState CDR without deserializing it."""
+    sec, nsec = struct.unpack_from("<iI", cdr, 4)
+    n = _U32.unpack_from(cdr, 12)[0]  # frame_id length (with NUL)
+    pos = 12 + 4 + n - 4  # offset in the payload (after the 4-byte encapsulation header)
+    pos = (pos + 7) & ~7
+    return sec * 1_000_000_000 + nsec, _F64.unpack_from(cdr, 4 + pos)[0]
+
+
+# --------------------------------------------------------------------------- processes
+
+
+@dataclass(frozen=True)
+class ProcStats:
+    rss_bytes: int
+    fds: int
+    cpu_s: float  # user + system since start
+    threads: int
+
+
+def proc_stats(pid: int) -> ProcStats:
+    """Memory, open file descriptors, CPU time and threads of a process (from /proc)."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    cpu_s = (int(fields[11]) + int(fields[12])) / ticks
+    threads = int(fields[17])
+    rss = 0
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                rss = int(line.split()[1]) * 1024
+    fds = len(os.listdir(f"/proc/{pid}/fd"))
+    return ProcStats(rss, fds, cpu_s, threads)
+
+
+def script(name: str) -> list[str]:
+    return [PYTHON, str(HERE / name)]
+
+
+def node_args(namespace: str = "", topic: str = "", params: dict[str, object] | None = None) -> list[str]:
+    """``rotor-monitor run`` arguments: a pump namespace, a speed topic, parameters."""
+    ros: list[str] = []
+    if namespace:
+        ros += ["-r", f"__ns:=/{namespace}"]
+    if topic:
+        ros += ["-p", f"speed_topic:={topic}"]
+    for key, value in (params or {}).items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        ros += ["-p", f"{key}:={text}"]
+    return ["run", "--ros-args", *ros] if ros else ["run"]
+
+
+def wait_file(path: Path, timeout_s: float) -> dict:
+    """Wait for a JSON file written by loadgen/loadprobe at exit."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if path.exists():
+            try:
+                return json.loads(path.read_text())
+            except json.JSONDecodeError:
+                pass
+        time.sleep(0.05)
+    raise AssertionError(f"{path} not written within {timeout_s:g} s")
+
+
+# --------------------------------------------------------------------------- bags
+
+
+def bag_speed_values(bag: Path, topic: str = "/speed") -> list[float]:
+    """Speed values recorded on ``topic`` in a complete bag, in log-time order (mcap reader)."""
+    from mcap.reader import make_reader
+
+    values: list[tuple[int, float]] = []
+    for path in sorted(bag.glob("*.mcap")):
+        with path.open("rb") as handle:
+            for _, _channel, message in make_reader(handle).iter_messages(topics=[topic]):
+                values.append((message.log_time, speed_of_float64_cdr(message.data)))
+    values.sort(key=lambda x: x[0])
+    return [v for _, v in values]
+
+
+def bag_counts(bag: Path) -> dict[str, int]:
+    """Messages per topic by the independent rosbags reader."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        return {c.topic: c.msgcount for c in reader.connections}
+
+
+def bag_bytes(bag: Path) -> int:
+    return sum(p.stat().st_size for p in bag.glob("*.mcap"))

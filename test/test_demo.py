@@ -1,0 +1,213 @@
+"""The demo: its profile against the engine's own bands, the live view's formatting, and a shortened
+demo end to end (real node and simulator processes over DDS, real bag, real report).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rotor_monitor.demo import (
+    BASE_PROFILE,
+    AlertEvent,
+    DemoPlan,
+    LiveState,
+    LiveView,
+    Outcome,
+    Style,
+    format_alert,
+    format_status,
+    progress_bar,
+)
+
+REPO = Path(__file__).resolve().parent.parent
+CLI_CODE = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
+ANSI = re.compile(r"\033\[")
+
+
+@pytest.fixture(scope="module")
+def engine():
+    from rotor_monitor.config import default_config_path, load_config
+    from rotor_monitor.engine.engine import MonitorEngine
+
+    return MonitorEngine(load_config(default_config_path()))
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.3])
+def test_profile_visits_the_bands_as_designed(engine, scale: float) -> None:
+    """Dwell inside every ERROR band for longer than the dwell limit; start-up hold and operation outside."""
+    plan = DemoPlan.make(scale)
+    watched = [w for w in engine.watched_criticals if w.needs_margin]
+    assert watched, "the default rotor has a watched critical in range"
+    early = engine.config.monitor.early_warning_band_pct
+    times = np.array([t for t, _ in plan.profile])
+    speeds = np.array([s for _, s in plan.profile])
+    t = np.arange(0.0, plan.duration_s, 0.001)
+    v = np.interp(t, times, speeds)
+    for w in watched:
+        low, high = w.error_band_rad_s()
+        c = w.critical.speed_rad_s
+        warn_low = c / (1 + (w.margin_if_above_pct + early) / 100)
+        warn_high = c / (1 - (w.margin_if_below_pct + early) / 100)
+        assert low < 150.0 < high
+        assert warn_low > 90.0 and warn_high < 215.0  # start-up hold below, operation above the warning band
+        inside = v[(v > low) & (v < high)]
+        dwell_s = inside.size * 0.001
+        assert dwell_s > plan.dwell_limit_s + 0.5 * scale
+    assert plan.dwell_limit_s == pytest.approx(10.0 * scale)
+    assert plan.profile[0][1] == plan.profile[-1][1] == 0.0
+    assert plan.duration_s == pytest.approx(BASE_PROFILE[-1][0] * scale)
+
+
+def test_profile_through_the_engine_fires_the_expected_alerts() -> None:
+    """The shortened profile run offline through the engine (same config override) passes the demo's checks."""
+    from dataclasses import replace
+
+    from rotor_monitor.config import default_config_path, load_config
+    from rotor_monitor.engine.engine import MonitorEngine
+    from rotor_monitor.engine.state import MonitorState
+    from rotor_monitor.ros.profile import SpeedProfile, sample_profile
+
+    plan = DemoPlan.make(0.3)
+    config = load_config(default_config_path())
+    config = replace(config, monitor=replace(config.monitor, dwell_limit_s=plan.dwell_limit_s))
+    engine = MonitorEngine(config)
+    profile = SpeedProfile(tuple(t for t, _ in plan.profile), tuple(s for _, s in plan.profile))
+    times, speeds = sample_profile(profile, plan.rate_hz)
+    outcome = Outcome()
+    for t_s, speed in zip(times, speeds):
+        state = engine.process(round(t_s * 1e9) + 1, float(speed))
+        assert isinstance(state, MonitorState)
+        outcome.events += [
+            AlertEvent(e.stamp_ns / 1e9, int(e.level), e.code, e.active, e.message) for e in state.events
+        ]
+        outcome.final_level = int(state.level)
+    assert outcome.ok, outcome.checks()
+    # and a run without the dwell does not pass: the check can fail
+    no_dwell = Outcome(events=[e for e in outcome.events if e.code != "CRITICAL_DWELL"], final_level=0)
+    assert not no_dwell.ok
+
+
+def live_state(**kw: object) -> LiveState:
+    values = {
+        "stamp_ns": 1, "speed_rad_s": 150.0, "acceleration_rad_s2": 0.0, "level": 2, "model_applies": True,
+        "model_note": "", "critical_rad_s": 155.3, "critical_label": "1x unbalance", "critical_whirl": "backward",
+        "margin_pct": 3.5, "required_margin_pct": 26.0, "mode_frequency_rad_s": 155.3, "mode_whirl": "backward",
+        "mode_damping_ratio": 0.00135, "mode_log_decrement": 0.0085, "active_alerts": ("CRITICAL_DWELL",),
+    }  # fmt: skip
+    values.update(kw)
+    return LiveState(**values)
+
+
+def test_live_view_formatting_plain_and_coloured() -> None:
+    plain, colour = Style(False), Style(True)
+    lines = format_status(live_state(), plain, fraction=0.5, elapsed_s=7.0, total_s=14.0, phase="dwell")
+    text = "\n".join(lines)
+    assert not ANSI.search(text)
+    assert "[" + "#" * 15 + "-" * 15 + "]  50 %" in lines[0]
+    assert "speed  150.0 rad/s ( 1432 rpm)" in text  # 150 rad/s = 1432.4 rpm
+    assert "nearest critical 155.3 rad/s (1x unbalance, backward) margin 3.5 % (required 26 %)" in text
+    assert "zeta 0.0014 (log dec 0.009)" in text and "level ERROR" in text and "CRITICAL_DWELL" in text
+    coloured = "\n".join(format_status(live_state(), colour, fraction=0.5, elapsed_s=7, total_s=14, phase="x"))
+    assert "\033[31mERROR\033[0m" in coloured  # red
+    ok = "\n".join(format_status(live_state(level=0), colour, fraction=0.5, elapsed_s=7, total_s=14, phase="x"))
+    assert "\033[32mOK\033[0m" in ok  # green
+    standstill = format_status(
+        live_state(model_applies=False, model_note="standstill", margin_pct=9e8),
+        plain, fraction=1, elapsed_s=1, total_s=1, phase="x",
+    )  # fmt: skip
+    assert "margin > 1000 %" in standstill[1] and "model not applied: standstill" in standstill[2]
+    event = AlertEvent(3.25, 2, "CRITICAL_PROXIMITY", True, "inside the required margin")
+    assert format_alert(event, plain) == "  t   3.25 s  ERROR  raised  CRITICAL_PROXIMITY: inside the required margin"
+    assert progress_bar(2.0, 10) == "[##########] 100 %" and progress_bar(-1, 4) == "[----]   0 %"
+    # not a terminal: no escape sequences at all, status lines rate-limited
+    stream = io.StringIO()
+    view = LiveView(stream, plain_period_s=3600)
+    view.line(format_alert(event, view.style))
+    view.status(lines)
+    view.status(lines)  # within the period: not repeated
+    out = stream.getvalue()
+    assert not ANSI.search(out) and out.count("[###") == 1
+
+
+@pytest.mark.timeout(180)
+def test_quick_demo_end_to_end(tmp_path: Path) -> None:
+    """`rotor-monitor demo --quick`: exit 0, the bag and report it prints exist, every check passed."""
+    from test.test_report import generic_analyzers, matches, mcap_messages
+
+    env = {**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "SHM", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    env.pop("ROS_DOMAIN_ID", None)
+    bags, out = tmp_path / "bags", tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-c", CLI_CODE, "demo", "--quick", "--bags", str(bags), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=170,
+        cwd=REPO,
+        env=env,
+        check=False,
+    )
+    output = proc.stdout
+    assert proc.returncode == 0, f"stdout:\n{output[-4000:]}\nstderr:\n{proc.stderr[-3000:]}"
+    assert not ANSI.search(output)  # stdout is a pipe: no colours
+    bag = Path(re.search(r"^bag: (.+)$", output, re.M).group(1))
+    report = Path(re.search(r"^report: (.+)$", output, re.M).group(1))
+    assert bag.is_absolute() or (REPO / bag).exists()
+    bag = bag if bag.is_absolute() else REPO / bag
+    report = report if report.is_absolute() else REPO / report
+    assert bag.parent == bags.resolve() and (bag / "metadata.yaml").is_file()
+    assert report.is_file() and report.parent == out.resolve() / bag.name
+    assert output.count("  ok   ") == 5 and "MISSING" not in output
+    for code in ("CRITICAL_PROXIMITY", "CRITICAL_DWELL", "CRITICAL_TRANSIT"):
+        assert re.search(rf"^  t +[\d.]+ s  \w+ +\w+ +{code}: ", output, re.M), code
+    # the bag holds what the node published, read with mcap (not the report's reader)
+    states = mcap_messages(bag, "/rotor_monitor/state")
+    alerts = mcap_messages(bag, "/rotor_monitor/alerts")
+    assert len(states) > 0.8 * 0.3 * BASE_PROFILE[-1][0] * 50  # samples at 50 Hz (a few may be late)
+    assert {"CRITICAL_PROXIMITY", "CRITICAL_DWELL", "CRITICAL_TRANSIT"} <= {m.code for _, m in alerts}
+    assert max(m.speed_raw_rad_s for _, m in states) == pytest.approx(225.0, abs=3.0)  # the top of the profile
+    # the node's real /diagnostics statuses: each grouped exactly once by the shipped aggregator config
+    import yaml
+
+    diagnostics = mcap_messages(bag, "/diagnostics")
+    names = {s.name for _, m in diagnostics for s in m.status}
+    assert len(names) == 4, names
+    params = yaml.safe_load((REPO / "config" / "diagnostic_aggregator.yaml").read_text())["analyzers"][
+        "ros__parameters"
+    ]
+    analyzers = generic_analyzers({k: v for k, v in params.items() if k != "path"}, params["path"])
+    for name in names:
+        assert sum(matches(a, name) for _, a in analyzers) == 1, name
+    hardware = {s.hardware_id for _, m in diagnostics for s in m.status}
+    import json
+
+    layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
+    detail = layout["configById"]["DiagnosticStatusPanel!diagnosticdetail"]
+    assert detail["selectedName"] in names and detail["selectedHardwareId"] in hardware
+    assert f"session report: {bag.name}" in report.read_text()
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_live_view_on_a_terminal_redraws_in_place(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("NO_COLOR", raising=False)
+    stream = _Tty()
+    view = LiveView(stream)
+    assert view.tty and view.style.colour
+    view.status(["a", "b", "c"])
+    view.status(["d", "e", "f"])  # moves up 3 lines and clears before drawing again
+    view.line("alert")  # an alert goes above the block: the block is cleared first
+    out = stream.getvalue()
+    assert out == "a\nb\nc\n\033[3F\033[Jd\ne\nf\n\033[3F\033[Jalert\n"
+    monkeypatch.setenv("NO_COLOR", "1")  # https://no-color.org
+    assert not LiveView(_Tty()).style.colour
