@@ -330,3 +330,23 @@ def test_default_rotor_onset_of_instability_just_above_range(default_engine: Mon
     assert onset / 1.1 <= near.speed_rad_s < onset / 1.1 + 1.5
     assert onset <= unstable.speed_rad_s < onset + 1.5
     assert unstable.mode is not None and unstable.mode.log_decrement < 0
+
+
+def test_fast_labels_equal_a_full_solve_at_every_sample(default_engine: MonitorEngine) -> None:
+    """Between full solves the engine takes eigenvalues only and inherits whirl and branch labels:
+    check every sample of a noisy run-up against an independent full solve with eigenvectors."""
+    from rotor_monitor.physics.campbell import assign_branches
+
+    engine = fresh(default_engine)
+    fast = 0
+    for stamp, speed in ramp(0.0, 3.0, 140.0, 170.0, rate_hz=100.0, noise=0.3):
+        before = engine._labels
+        state = engine.process(stamp, speed)
+        fast += before is not None and engine._labels.anchor_speed_rad_s == before.anchor_speed_rad_s
+        full = assign_branches(engine.campbell, engine.model.solve(state.speed_filtered_rad_s))
+        by_root = {m.branch: m for m in full.modes}
+        for view in state.nearest_modes:
+            twin = by_root[view.mode.branch]
+            assert abs(view.mode.eigenvalue - twin.eigenvalue) <= 1e-9 * abs(twin.eigenvalue)
+            assert view.mode.whirl == twin.whirl
+    assert fast > 200  # most samples took the fast path

@@ -14,6 +14,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from rotor_monitor.config import Config, MonitorConfig, WatchedOrder
 from rotor_monitor.engine.margins import (
@@ -32,11 +33,17 @@ from rotor_monitor.engine.state import (
 )
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
+from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel
-from rotor_monitor.physics.types import CriticalSpeed, ModalSolution, Mode, Whirl
+from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl
 
 NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
+#: A full solve with eigenvectors (whirl sense, branch by MAC) when the speed moved this fraction
+#: from the last one; in between, the exact eigenvalues at each sample inherit those labels.
+LABEL_REFRESH_REL = 0.005
+#: ... or when a root moved more than this fraction of its modulus, or the match is ambiguous.
+LABEL_MATCH_RTOL = 0.02
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
 
@@ -82,6 +89,60 @@ class _Want:
     required_margin_pct: float = math.nan
     time_to_critical_s: float = math.nan
     dwell_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class _LabelledRoots:
+    """Roots (Im > 0) with whirl and branch labels, in the order of the last full solve's modes.
+
+    ``anchor_speed_rad_s`` is that full solve's speed; ``roots`` were found at ``speed_rad_s`` and
+    ``previous`` (speed, roots) at the sample before, for a linear prediction of where they go.
+    """
+
+    anchor_speed_rad_s: float
+    speed_rad_s: float
+    labels: tuple[Mode, ...]
+    roots: np.ndarray
+    real_roots: int
+    previous: tuple[float, np.ndarray] | None = None
+
+    def predicted(self, speed: float) -> np.ndarray:
+        if self.previous is None or self.previous[0] == self.speed_rad_s:
+            return self.roots
+        prev_speed, prev_roots = self.previous
+        slope = (self.roots - prev_roots) / (self.speed_rad_s - prev_speed)
+        return self.roots + slope * (speed - self.speed_rad_s)
+
+
+def _inherit_labels(
+    speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots
+) -> tuple[tuple[Mode, ...], _LabelledRoots] | None:
+    """Give each root (Im > 0) the labels of its predicted reference root; None when not clear-cut."""
+    pos = np.flatnonzero(eigenvalues.imag > 0)
+    if pos.size != ref.roots.size or np.count_nonzero(eigenvalues.imag == 0) != ref.real_roots:
+        return None
+    if pos.size == 0:
+        return (), ref
+    lam = eigenvalues[pos]
+    target = ref.predicted(speed)
+    cost = np.abs(lam[:, None] - target[None, :]) / np.abs(target)[None, :]
+    rows, cols = linear_sum_assignment(cost)
+    matched = cost[rows, cols]
+    if matched.max() > LABEL_MATCH_RTOL:
+        return None
+    if cost.shape[1] > 1:
+        cost[rows, cols] = np.inf
+        if np.any(matched > 0.5 * cost.min(axis=1)[rows]):
+            return None
+    ordered = np.empty_like(ref.roots)
+    ordered[cols] = lam[rows]
+    labels = [ref.labels[c] for c in cols.tolist()]
+    modes = modes_from_roots(pos[rows].tolist(), lam[rows], [m.whirl for m in labels], [m.branch for m in labels])
+    modes.sort(key=lambda m: (m.frequency_rad_s, m.eigenvalue.real))
+    follow = _LabelledRoots(
+        ref.anchor_speed_rad_s, speed, ref.labels, ordered, ref.real_roots, (ref.speed_rad_s, ref.roots)
+    )
+    return tuple(modes), follow
 
 
 class _BandTrack:
@@ -196,6 +257,7 @@ class MonitorEngine:
         self._filtered: float | None = None
         self._stale = False
         self._last_reject_ns: int | None = None
+        self._labels: _LabelledRoots | None = None
 
     # ------------------------------------------------------------------ set-up
 
@@ -355,7 +417,8 @@ class MonitorEngine:
     def _evaluate(self, stamp: int, raw: float, speed: float, acceleration: float, events: list[Alert]) -> MonitorState:
         mon = self._mon
         wants: dict[tuple[str, ...], _Want] = {}
-        solution: ModalSolution | None = None
+        modes: tuple[Mode, ...] | None = None
+        bearings: tuple[BearingCoefficients, ...] = ()
         note = ""
         if speed < -mon.reverse_rotation_threshold_rad_s:
             note = "reverse rotation: the model covers forward spin only"
@@ -375,7 +438,7 @@ class MonitorEngine:
                 )
         else:
             try:
-                solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed))
+                modes, bearings = self.modes_at(speed)
             except ModelNotApplicable as exc:
                 note = f"model does not apply: {exc}"
         if self._last_reject_ns is not None and stamp - self._last_reject_ns <= mon.bad_sample_hold_s * NS:
@@ -385,9 +448,9 @@ class MonitorEngine:
             )
 
         proximities = self._proximities(speed) if speed > 0.0 else ()
-        if solution is not None:
+        if modes is not None:
             self._proximity_wants(stamp, speed, acceleration, proximities, wants)
-            min_logdec, views = self._stability_wants(speed, solution, wants)
+            min_logdec, views = self._stability_wants(speed, modes, wants)
         else:
             self._reset_tracks()
             min_logdec, views = math.nan, ()
@@ -401,9 +464,9 @@ class MonitorEngine:
             speed_raw_rad_s=raw,
             speed_filtered_rad_s=speed,
             acceleration_rad_s2=acceleration,
-            model_applies=solution is not None,
+            model_applies=modes is not None,
             model_note=note,
-            bearings=solution.bearings if solution is not None else (),
+            bearings=bearings,
             nearest_modes=views,
             critical_below=max(below, key=lambda p: p.critical.speed_rad_s) if below else None,
             critical_above=min(above, key=lambda p: p.critical.speed_rad_s) if above else None,
@@ -416,6 +479,30 @@ class MonitorEngine:
             samples_accepted=self._accepted,
             samples_rejected=self.samples_rejected,
         )
+
+    def modes_at(self, speed: float) -> tuple[tuple[Mode, ...], tuple[BearingCoefficients, ...]]:
+        """Modes and bearings at this speed: exact eigenvalues of the state matrix at this speed.
+
+        Whirl sense and branch come from a full solve (eigenvectors, MAC against the Campbell
+        diagram) whenever the speed has moved LABEL_REFRESH_REL from the last one or the roots cannot
+        be matched unambiguously; otherwise each root inherits the labels of its nearest root of that
+        solve, which saves the eigenvectors (about half the cost). Raises ModelNotApplicable.
+        """
+        coefficients = self.model.bearing_coefficients(speed)
+        ref = self._labels
+        if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= LABEL_REFRESH_REL * ref.anchor_speed_rad_s:
+            roots = np.linalg.eigvals(self.model.state_matrix(speed, coefficients))
+            inherited = _inherit_labels(speed, np.asarray(roots, dtype=complex), ref)
+            if inherited is not None:
+                self._labels = inherited[1]
+                return inherited[0], tuple(coefficients)
+        solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed, coefficients))
+        roots = np.array([m.eigenvalue for m in solution.modes], dtype=complex)
+        previous = None
+        if ref is not None and ref.labels and [m.branch for m in ref.labels] == [m.branch for m in solution.modes]:
+            previous = (ref.speed_rad_s, ref.roots)  # same branches in the same order: keep the slope
+        self._labels = _LabelledRoots(speed, speed, solution.modes, roots, len(solution.overdamped), previous)
+        return solution.modes, solution.bearings
 
     def _proximities(self, speed: float) -> tuple[CriticalProximity, ...]:
         out = []
@@ -549,10 +636,9 @@ class MonitorEngine:
         return None
 
     def _stability_wants(
-        self, speed: float, solution: ModalSolution, wants: dict[tuple[str, ...], _Want]
+        self, speed: float, modes: tuple[Mode, ...], wants: dict[tuple[str, ...], _Want]
     ) -> tuple[float, tuple[ModeView, ...]]:
         mon = self._mon
-        modes = solution.modes
         views = []
         for mode in modes:
             best_order, best_sep = math.nan, math.inf

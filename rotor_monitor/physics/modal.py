@@ -175,3 +175,17 @@ def _mode(index: int, eigenvalue: complex, frequency: float, zeta: float, logdec
     d["whirl"] = whirl
     d["branch"] = -1
     return mode
+
+
+def modes_from_roots(
+    indices: Sequence[int], roots: np.ndarray, whirls: Sequence[Whirl], branches: Sequence[int]
+) -> list[Mode]:
+    """Modes for roots (Im > 0) whose whirl and branch are known from elsewhere (a nearby full solve)."""
+    roots = np.asarray(roots, dtype=complex)
+    re, im = roots.real, roots.imag
+    zeta = -re / np.abs(roots)
+    logdec = -2.0 * np.pi * re / im
+    out = list(map(_mode, indices, roots.tolist(), im.tolist(), zeta.tolist(), logdec.tolist(), whirls))
+    for mode, branch in zip(out, branches):
+        mode.__dict__["branch"] = int(branch)
+    return out
