@@ -44,6 +44,7 @@ def listener(out_path: str, seconds: float) -> int:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import ExternalShutdownException
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rotor_monitor_msgs.msg import RotorState
 
     from rotor_monitor.ros import qos
@@ -63,7 +64,10 @@ def listener(out_path: str, seconds: float) -> int:
                 last_input.clear()
                 last_input.update({kv.key: kv.value for kv in status.values})
 
-    node.create_subscription(RotorState, "/rotor_monitor/state", on_state, qos.STATE, raw=True)
+    # A deep reader queue: a listener starved for a moment by the busy machine must not lose states
+    # the node did publish (the figures are about the node).
+    deep = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+    node.create_subscription(RotorState, "/rotor_monitor/state", on_state, deep, raw=True)
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos.DIAGNOSTICS)
     print("LISTENER READY", file=sys.stderr, flush=True)
     deadline = time.monotonic() + seconds

@@ -105,6 +105,10 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                          f"({load['bag_bytes_per_sample']:.0f} B/sample)",
                          "as predicted" if abs(actual / predicted - 1) < 0.05 else "OFF"))  # fmt: skip
     faults = figures.get("test_node_faults.RESULTS", {})
+    if faults.get("disk test samples lost before the node"):
+        lost = faults["disk test samples lost before the node"]
+        rows.append(("messages lost", "disk tests, 100 Hz (of 800 each)", ", ".join(map(str, lost)),
+                     "none" if not any(lost) else "LOST (DDS queue, before the node)"))  # fmt: skip
     for kind, label in (("SIGKILL", "SIGKILL during recording -> repair"), ("SIGINT", "SIGINT -> complete bag"),
                         ("SIGTERM", "SIGTERM -> complete bag")):  # fmt: skip
         results = faults.get(kind, [])
@@ -140,8 +144,11 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
             rows.append(("hostile input", f"{label}: tests", f"{passed}/{total} passed",
                          "clear errors only" if passed == total else "FAILED"))  # fmt: skip
     if load:
-        rows.append(("messages lost", "at 200 Hz (5 s)", f"{load['states_at_200hz_lost']}", "none"))
-        rows.append(("messages lost", f"at {load['rate_hz']:.0f} Hz", f"{load['paced_lost']}", ""))
+        lost_200 = load.get("states_at_200hz_lost", -1)
+        rows.append(("messages lost", f"at 200 Hz (of {load.get('states_at_200hz_published', 1000)})", f"{lost_200}",
+                     "none" if lost_200 == 0 else "LOST"))  # fmt: skip
+        rows.append(("messages lost", f"at {load['rate_hz']:.0f} Hz (of {load['paced_published']})",
+                     f"{load['paced_lost']}", "none" if load["paced_lost"] == 0 else "LOST"))  # fmt: skip
         rows.append(("messages lost", "in the 10,000 burst", f"{load['burst_published'] - load['burst_states']}", ""))
         rows.append(("messages lost", "received by the node but not recorded", "0 (asserted)", "none"))
     return rows

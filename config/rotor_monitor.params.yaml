@@ -1,9 +1,10 @@
 # ROS 2 parameters of node rotor_monitor:
 #   rotor-monitor run --ros-args --params-file config/rotor_monitor.params.yaml
-# For one node per pump under namespaces, use the node's full name (/pump2/rotor_monitor) or
-# /** (every node) as the top-level key. Alert thresholds default to the rotor config file's
-# monitor section; set them here only to override it (list: rotor-monitor run --list-parameters).
-rotor_monitor:
+# The key /**/rotor_monitor applies to the node in any namespace (-r __ns:=/pump2, --pumps ...);
+# use a node's full name (/pump2/rotor_monitor) for settings of one pump only. Alert thresholds
+# default to the rotor config file's monitor section; values set here override it
+# (all parameters: rotor-monitor run --list-parameters).
+/**/rotor_monitor:
   ros__parameters:
     rotor_config: ""                      # "" = the packaged config/pump_rotor.yaml
     speed_topic: speed                    # relative: /<namespace>/speed
@@ -13,7 +14,7 @@ rotor_monitor:
     diagnostics_period_s: 1.0
     hardware_id: ""                       # "" = the namespace, or the rotor name at the root
     recording:
-      enabled: false
+      enabled: true                       # record each session (default on)
       folder: bags
       max_bag_size_bytes: 0               # 0: no split
       max_bag_duration_s: 0.0

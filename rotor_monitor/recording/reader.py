@@ -70,8 +70,11 @@ def open_reader(bag: Path) -> AnyReader:
         if bag.is_dir() and list(bag.glob("*.mcap")):
             with contextlib.suppress(Exception):
                 detail = f"; readable: {describe_damage(bag)}"
+        reason = " ".join(str(exc).split())  # one line: a reader may quote a whole hostile schema
+        if len(reason) > 300:
+            reason = reason[:297] + "..."
         raise BagError(
-            f"cannot read bag {bag}: {exc}{detail}. If it is a torn recording, "
+            f"cannot read bag {bag}: {reason}{detail}. If it is a torn recording, "
             f"`rotor-monitor bag repair {bag}` rebuilds a clean bag from the readable part"
         ) from exc
     return reader

@@ -209,7 +209,10 @@ def _rewrite(records: list, target: Path, compression: str) -> None:
         writer.start(profile="ros2", library="rotor_monitor bag repair (mcap-python)")
         schema_ids: dict[int, int] = {}
         channel_ids: dict[int, int] = {}
-        schemas = {r.id: r for r in records if isinstance(r, Schema)}
+        schemas: dict[int, Schema] = {}
+        for r in records:  # the first copy: the summary's copies come last and are the least trusted
+            if isinstance(r, Schema):
+                schemas.setdefault(r.id, r)
         for record in records:
             if isinstance(record, Metadata):
                 writer.add_metadata(record.name, dict(record.metadata))
@@ -253,6 +256,40 @@ def is_intact(path: Path) -> bool:
         return False
 
 
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _summary_agrees(path: Path, scan: FileScan) -> bool:
+    """A complete file whose summary says what sequential reading found (no flipped bits in it).
+
+    The seeking readers (rosbags, mcap's make_reader) trust the summary: a damaged statistics
+    record, chunk index, schema copy or end magic would mislead them although the footer is there.
+    """
+    try:
+        with open(path, "rb") as handle:
+            handle.seek(-len(_MAGIC), os.SEEK_END)
+            if handle.read() != _MAGIC:
+                return False
+            handle.seek(0)
+            reader = make_reader(handle)
+            summary = reader.get_summary()
+            if summary is None or summary.statistics is None or summary.statistics.message_count != scan.messages:
+                return False
+            for sid, schema in summary.schemas.items():
+                mine = scan.schemas.get(sid)
+                if mine is None or (mine.name, mine.encoding, mine.data) != (schema.name, schema.encoding, schema.data):
+                    return False
+            for cid, channel in summary.channels.items():
+                mine = scan.channels.get(cid)
+                if mine is None or (mine.topic, mine.schema_id, dict(mine.metadata)) != (
+                    channel.topic, channel.schema_id, dict(channel.metadata),
+                ):  # fmt: skip
+                    return False
+            return sum(1 for _ in reader.iter_messages()) == scan.messages
+    except Exception:
+        return False
+
+
 def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True) -> RepairReport:
     """Repair ``bag`` in place (torn originals kept as ``*.mcap.torn``) or into ``output`` (a new dir).
 
@@ -281,7 +318,7 @@ def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True)
         target_dir = output or bag
         target = target_dir / path.name
         topic_names = {cid: ch.topic for cid, ch in scan.channels.items()}
-        if scan.complete and is_intact(path):
+        if scan.complete and _summary_agrees(path, scan):
             if output is not None:
                 shutil.copy2(path, target)
             action = "intact"

@@ -118,6 +118,10 @@ def proximity_msg(p: CriticalProximity) -> CriticalSpeed:
     return critical_msg(p.critical, p.order_label, p.required_margin_pct, p.actual_margin_pct)
 
 
+# Shared all-zero placeholder for an absent critical (has_critical_* false); never mutated.
+_NO_CRITICAL = CriticalSpeed()
+
+
 def rotor_state_msg(state: MonitorState, frame_id: str = "") -> RotorState:
     """RotorState for one accepted sample (stamp: the sample's time)."""
     levels = state.levels
@@ -139,13 +143,11 @@ def rotor_state_msg(state: MonitorState, frame_id: str = "") -> RotorState:
         active_alerts=[a.code for a in state.active_alerts],
         samples_accepted=int(state.samples_accepted),
         samples_rejected=int(state.samples_rejected),
+        has_critical_below=state.critical_below is not None,
+        critical_below=proximity_msg(state.critical_below) if state.critical_below is not None else _NO_CRITICAL,
+        has_critical_above=state.critical_above is not None,
+        critical_above=proximity_msg(state.critical_above) if state.critical_above is not None else _NO_CRITICAL,
     )
-    if state.critical_below is not None:
-        msg.has_critical_below = True
-        msg.critical_below = proximity_msg(state.critical_below)
-    if state.critical_above is not None:
-        msg.has_critical_above = True
-        msg.critical_above = proximity_msg(state.critical_above)
     return msg
 
 

@@ -192,6 +192,7 @@ class RotorMonitorNode(Node):
         return value
 
     def _start_recorder(self, settings: NodeSettings) -> Any:
+        from rotor_monitor.recording import session as session_mod
         from rotor_monitor.recording.session import SessionRecorder
 
         rec = settings.recording
@@ -203,7 +204,14 @@ class RotorMonitorNode(Node):
                 max_bag_size_bytes=rec.max_bag_size_bytes,
                 max_bag_duration_s=rec.max_bag_duration_s,
                 compression=rec.compression,
-                custom_data={"rotor_monitor.node": self.get_fully_qualified_name()},
+                custom_data={
+                    "rotor_monitor.node": self.get_fully_qualified_name(),
+                    session_mod.SPEED_TOPIC_KEY: self.resolve_topic_name(settings.speed_topic),
+                    session_mod.SPEED_TYPE_KEY: settings.speed_type,
+                    session_mod.SPEED_UNIT_KEY: settings.speed_unit,
+                    session_mod.JOINT_NAME_KEY: settings.joint_name,
+                    session_mod.FRAME_ID_KEY: self._frame_id,
+                },
             )
         except (ValueError, OSError) as exc:
             raise ConfigError(
@@ -267,7 +275,13 @@ class RotorMonitorNode(Node):
             stamp_ns = info["source_timestamp"] if isinstance(info, dict) else 0
             recorder = self._recorder
             if recorder is not None:
-                recorder.write(self.speed_topic, info.get("received_timestamp", 0) or time.time_ns(), cdr)
+                # log time = reception; publish time = the stamp the engine uses, so replay reproduces it
+                recorder.write(
+                    self.speed_topic,
+                    info.get("received_timestamp", 0) or time.time_ns(),
+                    cdr,
+                    publish_time_ns=stamp_ns,
+                )
             if isinstance(sample, DecodeError):
                 self._decode_errors[sample.kind] = self._decode_errors.get(sample.kind, 0) + 1
                 self._bad_sample(sample.reason)
@@ -487,7 +501,7 @@ class RotorMonitorNode(Node):
         changed = {p.name: self._value(p) for p in parameters}
         if any(name in READ_ONLY for name in changed):
             return SetParametersResult(successful=False, reason="read-only parameter (restart the node)")
-        values = {name: self._value(self.get_parameter(name)) for name in self._parameters}
+        values = {name: self._value(p) for name, p in self.get_parameters_by_prefix("").items()}
         values.update(changed)
         try:
             config = load_rotor_config(values) if "rotor_config" in changed else None

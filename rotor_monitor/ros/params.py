@@ -44,7 +44,7 @@ BASIC_PARAMETERS: dict[str, tuple[Any, str]] = {
     "diagnostics_period_s": (1.0, "period of /diagnostics (s); also sent at once on a level change"),
     "hardware_id": ("", "diagnostics hardware_id ('' = the namespace, or the rotor name at the root)"),
     "frame_id": ("", "header.frame_id of the published messages"),
-    "recording.enabled": (False, "record the session (speed input, state, alerts, campbell, diagnostics)"),
+    "recording.enabled": (True, "record the session (speed input, state, alerts, campbell, diagnostics)"),
     "recording.folder": ("bags", "parent folder of the session bags"),
     "recording.max_bag_size_bytes": (0, "split the bag beyond this size (0: never)"),
     "recording.max_bag_duration_s": (0.0, "split the bag beyond this duration (0: never)"),

@@ -29,6 +29,7 @@ def main() -> int:
     parser.add_argument("--no-wait", action="store_true")
     parser.add_argument("--no-states", action="store_true")
     parser.add_argument("--stream", action="store_true", help="also print each alert as a JSON line at once")
+    parser.add_argument("--stream-states", action="store_true", help="print 'S recv_ns speed' per state at once")
     args = parser.parse_args()
 
     import rclpy
@@ -53,6 +54,8 @@ def main() -> int:
 
     def on_state(cdr: bytes, info: dict) -> None:
         raw_states.append((time.time_ns(), cdr))
+        if args.stream_states:
+            print(f"S {raw_states[-1][0]} {rotor_state_stamp_and_speed(cdr)[1]!r}", flush=True)
 
     def on_alert(cdr: bytes, info: dict) -> None:
         raw_alerts.append((time.time_ns(), cdr, str(info.get("publication_sequence_number", ""))))

@@ -192,6 +192,38 @@ def meta_wrong_types(bag: Path) -> None:
     (bag / "metadata.yaml").write_text(yaml.safe_dump(meta))
 
 
+def schema_injection(bag: Path) -> None:
+    """Rewrite the MCAP with schema names and texts that would run code if pasted into Python source
+    (rosbags generates classes from bag schemas and executes them: its grammar must refuse these)."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    marker = bag.parent / "pwned"
+    payload = f"__import__('os').system('touch {marker}')"
+    f = mcap_of(bag)
+    data = f.read_bytes()
+    with f.open("wb") as out:
+        reader = make_reader(io.BytesIO(data))
+        summary = reader.get_summary()
+        writer = Writer(out)
+        writer.start(profile="ros2", library="hostile")
+        schema_ids = {}
+        for schema in summary.schemas.values():
+            name, text = schema.name, schema.data
+            if name == "std_msgs/msg/Float64":
+                name = f"std_msgs/msg/Float64:\n    pass\n{payload}\nclass Z"
+            elif name == "rotor_monitor_msgs/msg/Alert":
+                text = text + f"\nfloat64 X={payload}\nstring Y='\\'+{payload}+'\n".encode()
+            schema_ids[schema.id] = writer.register_schema(name, schema.encoding, text)
+        channel_ids = {
+            c.id: writer.register_channel(c.topic, c.message_encoding, schema_ids[c.schema_id], dict(c.metadata))
+            for c in summary.channels.values()
+        }
+        for _, channel, message in reader.iter_messages():
+            writer.add_message(channel_ids[channel.id], message.log_time, message.data, message.publish_time)
+        writer.finish()
+
+
 def alias_bomb_meta(levels: int = 9) -> str:
     items = ["&a0 [" + ", ".join(["lol"] * 9) + "]"]
     items += [f"&a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, levels)]
@@ -223,6 +255,7 @@ DAMAGE: dict[str, Callable[[Path], None]] = {
     "metadata_huge_int": meta_text("rosbag2_bagfile_information: {version: " + "9" * 5000 + "}\n"),
     "metadata_wrong_types": meta_wrong_types,
     "metadata_paths_escape": meta_paths_escape,
+    "schema_code_injection": schema_injection,
 }
 
 
@@ -249,14 +282,22 @@ def test_replay_and_report_of_damaged_bag(session: Path, tmp_path: Path, name: s
     TRIED["damaged bags (replay, report)"] = TRIED.get("damaged bags (replay, report)", 0) + 2
 
 
-def _check_repaired(bag: Path) -> None:
-    """A bag repair called good opens with both independent readers, counts as metadata.yaml says."""
+def _check_repaired(bag: Path, schemas_valid: bool = True) -> None:
+    """A bag repair called good opens with both independent readers, counts as metadata.yaml says.
+
+    (Repair works on the container: a file with hostile schemas stays intact, and rosbags refuses it.)
+    """
     from mcap.reader import make_reader
-    from rosbags.highlevel import AnyReader
+    from rosbags.highlevel import AnyReader, AnyReaderError
 
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    with AnyReader([bag]) as reader:
-        rosbags_count = sum(1 for _ in reader.messages())
+    if schemas_valid:
+        with AnyReader([bag]) as reader:
+            rosbags_count = sum(1 for _ in reader.messages())
+    else:
+        with pytest.raises(AnyReaderError, match="Could not parse"), AnyReader([bag]):
+            pass
+        rosbags_count = meta["message_count"]
     mcap_count = 0
     for path in bag.glob("*.mcap"):
         with path.open("rb") as handle:
@@ -274,8 +315,9 @@ def test_repair_of_damaged_bag_keeps_every_byte(session: Path, tmp_path: Path, n
     code, _, err = run_cli(["bag", "repair", str(bag), "-o", str(tmp_path / "fixed")])
     assert_clean_outcome(code, err, "bag")
     assert snapshot(tmp_path) == {**before, **{k: v for k, v in snapshot(tmp_path).items() if k.startswith("fixed")}}
+    valid = name != "schema_code_injection"
     if code == 0:
-        _check_repaired(tmp_path / "fixed")
+        _check_repaired(tmp_path / "fixed", valid)
     # In place: the originals survive (as they were or as *.torn), nothing outside the bag moves.
     code, _, err = run_cli(["bag", "repair", str(bag)])
     assert_clean_outcome(code, err, "bag")
@@ -288,7 +330,7 @@ def test_repair_of_damaged_bag_keeps_every_byte(session: Path, tmp_path: Path, n
         if rel.startswith("bag/") and rel != "bag/metadata.yaml":
             assert digest in kept, f"{rel}: original bytes lost"
     if code == 0:
-        _check_repaired(bag)
+        _check_repaired(bag, valid)
     TRIED["damaged bags (repair)"] = TRIED.get("damaged bags (repair)", 0) + 2
 
 
@@ -318,3 +360,19 @@ def test_random_cut_and_flips_repair_or_clear_error(session: Path, tmp_path_fact
         assert_clean_outcome(code, err, "replay")
     TRIED["random cuts and bit flips (repair)"] = TRIED.get("random cuts and bit flips (repair)", 0) + 1
     shutil.rmtree(root, ignore_errors=True)
+
+
+def test_report_of_a_bag_with_markup_in_its_data_runs_no_script(tmp_path: Path) -> None:
+    """A recorded config whose text carries HTML/JS: the report shows it as text, never as markup."""
+    script = "<script>document.title='pwned'</script><img src=x onerror=alert(1)>"
+    config = tmp_path / "rotor.yaml"
+    config.write_text(f"# {script}\n" + CONFIG.read_text().replace("name: paper_pump_rotor_double_porous",
+                                                                    "name: '</title><script>x</script>'"))  # fmt: skip
+    bag = record_synthetic_session(tmp_path / "bags", config_path=config, profile=((0.0, 100.0), (0.3, 120.0)),
+                                   name="markup")  # fmt: skip
+    code, _, err = run_cli(["report", str(bag), "-o", str(tmp_path / "report")])
+    assert code == 0, err
+    html = (tmp_path / "report" / "report.html").read_text()
+    assert "<script" not in html.lower() and "<img src=x" not in html, "markup from the bag is escaped"
+    assert "&lt;script&gt;" in html
+    TRIED["damaged bags (replay, report)"] = TRIED.get("damaged bags (replay, report)", 0) + 1

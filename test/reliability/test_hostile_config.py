@@ -27,7 +27,7 @@ pytestmark = pytest.mark.timeout(240)
 
 DEFAULT_TEXT = default_config_path().read_text()
 DEFAULT_TREE = safe_load(DEFAULT_TEXT)
-MAX_MESSAGE = 600  # characters: an error is one readable line, whatever the input
+MAX_MESSAGE = 1000  # characters: one readable message (it may list the known keys), whatever the input
 
 # Inputs tried, per kind (read by bench/bench_reliability.py through the test's own counters).
 TRIED: dict[str, int] = {}

@@ -137,7 +137,7 @@ class RosNamespace:
         cmd = ["nsenter", "-t", str(self.pid), "-n", "-m", "--", *args]
         with out.open("wb") as fo, err.open("wb") as fe:
             popen = subprocess.Popen(
-                cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env={**self.env, **(env or {})}, cwd=REPO
+                cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env={**self.env, **(env or {})}, cwd=self.workdir
             )
         proc = Proc(name, popen, out, err)
         self.procs.append(proc)

@@ -122,14 +122,19 @@ def node_b(ns, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def run_up(ns, node_a, node_b):
-    """A run-up from 100 to 220 rad/s through the default rotor's first critical (~155 rad/s), 200 Hz."""
+    """A run-up from 100 to 220 rad/s through the default rotor's first critical (~155 rad/s), 50 Hz.
+
+    50 Hz keeps the node well ahead of its input even on a loaded machine (the speed input is best
+    effort: a node that falls behind loses samples, which bench/bench_node.py measures).
+    """
     probe = ns.probe(SPEED_STATE, ALERTS, DIAG, name="probe_runup")
     sim = ns.rotor_monitor(
-        "simulate", "--profile", "0:100,3:220,4:220", "--rate-hz", "200", "--noise-rad-s", "0.2",
+        "simulate", "--profile", "0:100,3:220,4:220", "--rate-hz", "50", "--noise-rad-s", "0.2",
         "--seed", "7", "--wait-subscribers", "1", name="sim_runup",
     )  # fmt: skip
     assert sim.wait(120) == 0, sim.tail()
     probe.wait_for("STALE_INPUT", 20, stream="stdout")  # the node notices the silence after 1 s
+    probe.wait_for(r'"level": 3, "name": "rotor_monitor: speed input"', 10, stream="stdout")  # and says so
     probe.stop()
     return probe, sim
 
@@ -145,8 +150,8 @@ def test_run_up_states_equal_the_engine(run_up, engine_config):
 
     probe, sim = run_up
     states = messages(probe, "/rotor_monitor/state")
-    assert "published 801 samples" in sim.stderr
-    assert len(states) == 801, "every sample accepted and published once"
+    assert "published 201 samples" in sim.stderr
+    assert len(states) == 201, "every sample accepted and published once"
     engine = MonitorEngine(engine_config)
     for data in states:
         expected = engine.process(stamp_ns(data), data["speed_raw_rad_s"])
@@ -227,7 +232,7 @@ def test_run_up_diagnostics(run_up, engine_config):
     # The speed input went STALE after the profile ended.
     assert statuses(diags, INPUT)[-1]["level"] == 3
     values = kv(statuses(diags, INPUT)[-1])
-    assert values["topic"] == "/speed" and values["samples_accepted"] == "801"
+    assert values["topic"] == "/speed" and values["samples_accepted"] == "201"
     assert values["samples_lost"] == "0" and values["samples_bad"] == "0"
 
 
@@ -273,6 +278,12 @@ def test_echo_prints_campbell_yaml_for_a_late_subscriber(ns, node_a, engine_conf
     assert len(docs) == 1
     assert docs[0]["rotor_name"] == engine_config.rotor.name
     assert len(docs[0]["speeds_rad_s"]) == engine_config.analysis.campbell_points
+
+
+def test_echo_gives_up_on_a_topic_nobody_publishes(ns):
+    echo = ns.rotor_monitor("echo", "/no_such_topic", "--timeout-s", "2", name="echo_none")
+    assert echo.wait(60) == 1, echo.tail()
+    assert "/no_such_topic: topic not found, no type known (give --type) within 2 s" in echo.stderr
 
 
 # --------------------------------------------------------------------------- bad input
@@ -364,6 +375,20 @@ def test_bad_parameters_stop_start_up_with_a_clear_message(ns):
         assert "monitoring" not in err and "Traceback" not in err
 
 
+def test_shipped_params_file_applies_in_any_namespace(ns, tmp_path):
+    from test.ros.harness import REPO
+
+    text = (REPO / "config" / "rotor_monitor.params.yaml").read_text()
+    assert "speed_unit: rad/s" in text
+    params = tmp_path / "params.yaml"
+    params.write_text(text.replace("speed_unit: rad/s", "speed_unit: Hz"))
+    proc = ns.rotor_monitor(
+        "run", "--ros-args", "-r", "__ns:=/shipped", "--params-file", str(params), name="shipped_params"
+    )  # fmt: skip
+    proc.wait_for(r"monitoring \S+ on /shipped/speed \(std_msgs/msg/Float64, Hz\)", 60)
+    assert proc.stop(signal.SIGINT, 30) == 0, proc.tail()
+
+
 def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path):
     proc = ns.rotor_monitor(
         "run", "--pumps", "p1,p2", "--ros-args", "-p", "recording.enabled:=true",
@@ -375,7 +400,7 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path):
         name="probe_pumps",
     )
     sim = ns.rotor_monitor(
-        "simulate", "--topic", "/p2/speed", "--profile", "0:100,1:110", "--rate-hz", "100",
+        "simulate", "--topic", "/p2/speed", "--profile", "0:100,1:110", "--rate-hz", "50",
         "--wait-subscribers", "1", name="sim_p2",
     )  # fmt: skip
     assert sim.wait(60) == 0, sim.tail()
@@ -397,8 +422,8 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path):
                 if channel.topic == "/p2/speed":
                     speeds.append(struct.unpack_from("<d", message.data, 4)[0])
     assert len(list(Path(tmp_path).glob("*/metadata.yaml"))) == 2
-    assert counts.get("/p2/speed") == 101 and counts.get("/p2/rotor_monitor/state") == 101, (counts, proc.tail())
-    assert speeds == pytest.approx([100.0 + 10.0 * k / 100 for k in range(101)], rel=1e-12)
+    assert counts.get("/p2/speed") == 51 and counts.get("/p2/rotor_monitor/state") == 51, (counts, proc.tail())
+    assert speeds == pytest.approx([100.0 + 10.0 * k / 50 for k in range(51)], rel=1e-12)
     assert counts.get("/p1/rotor_monitor/campbell") == 1 and counts.get("/p2/rotor_monitor/campbell") == 1, counts
     assert counts.get("/p1/speed", 0) == 0
 

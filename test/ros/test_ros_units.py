@@ -246,3 +246,37 @@ def test_campbell_message(config):
     assert [c.speed_rad_s for c in msg.critical_speeds] == [c.speed_rad_s for c in cb.critical_speeds]
     labels = {c.order: c.order_label for c in msg.critical_speeds}
     assert labels[1.0] == "1x unbalance" and labels.get(2.0, "2x") == "2x"
+
+
+def test_joint_state_fast_path_equals_rclpy_on_random_messages():
+    """The CDR walk reads the same stamp and velocity as rclpy's deserializer, for any layout."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from rotor_monitor.ros.speed_input import _joint_velocity
+
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        count = int(rng.integers(1, 5))
+        names = ["j" * int(rng.integers(1, 9)) + str(i) for i in range(count)]
+        target = names[int(rng.integers(0, count))]
+        msg = JointState(
+            name=names,
+            position=rng.normal(size=int(rng.integers(0, 4))).tolist(),
+            velocity=rng.normal(scale=100.0, size=count).tolist(),
+            effort=rng.normal(size=int(rng.integers(0, 3))).tolist(),
+        )
+        msg.header.frame_id = "f" * int(rng.integers(0, 7))
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9))
+        cdr = serialize_message(msg)
+        stamp, velocity = _joint_velocity(cdr, target.encode())
+        assert stamp == msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, trial
+        assert velocity == msg.velocity[names.index(target)], trial
+        decoder = SpeedDecoder(JOINT_STATE, "rad/s", target)
+        assert decoder.decode(cdr) == decoder._decode_joint_state_slow(cdr)
+    # Truncated messages never raise: they fall back to rclpy, which reports them as undecodable.
+    cdr = serialize_message(JointState(name=["pump_shaft"], velocity=[3.0]))
+    decoder = SpeedDecoder(JOINT_STATE, "rad/s", "pump_shaft")
+    for cut in range(len(cdr)):
+        result = decoder.decode(cdr[:cut])
+        assert isinstance(result, (DecodeError, SpeedSample))
