@@ -54,7 +54,9 @@ def run_suite(paths: list[str], env_extra: dict[str, str], timeout_s: float) -> 
     proc = subprocess.run(cmd, cwd=REPO, env=env, timeout=timeout_s, check=False, capture_output=True, text=True)
     wall = time.monotonic() - start
     last = (proc.stdout.strip().splitlines() or [""])[-1]
-    print(f"  pytest {' '.join(paths)}: exit {proc.returncode} in {wall:.0f} s ({last})")
+    log = Path(tempfile.gettempdir()) / "bench_reliability_pytest.log"
+    log.write_text(proc.stdout + proc.stderr)
+    print(f"  pytest {' '.join(paths)}: exit {proc.returncode} in {wall:.0f} s ({last}); output in {log}")
     if proc.returncode not in (0, 1):
         print(proc.stdout[-4000:], proc.stderr[-4000:], sep="\n")
     figures = json.loads(out.read_text()) if out.exists() else {}
@@ -105,6 +107,11 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                          f"({load['bag_bytes_per_sample']:.0f} B/sample)",
                          "as predicted" if abs(actual / predicted - 1) < 0.05 else "OFF"))  # fmt: skip
     faults = figures.get("test_node_faults.RESULTS", {})
+    if "restarted node got no sample" in faults:
+        misses = faults["restarted node got no sample"]
+        which = ", ".join(map(str, misses))
+        rows.append(("faults", "restarted node got no sample from the running publisher (10 s)",
+                     f"{len(misses)} times (trials {which}); restarted again", "OPEN ISSUE"))  # fmt: skip
     if faults.get("disk test samples lost before the node"):
         lost = faults["disk test samples lost before the node"]
         rows.append(("messages lost", "disk tests, 100 Hz (of 800 each)", ", ".join(map(str, lost)),

@@ -295,11 +295,12 @@ class RotorMonitorNode(Node):
             self._last_state = result
             self._last_speed_rad_s = result.speed_raw_rad_s
             self._last_sample_ns = result.stamp_ns
-            msg = convert.rotor_state_msg(result, self._frame_id)
-            self._state_pub.publish(msg)
+            # serialize once: the same CDR goes to the publisher and to the recording
+            state_cdr = serialize_message(convert.rotor_state_msg(result, self._frame_id))
+            self._state_pub.publish(state_cdr)
             self._states_published += 1
             if recorder is not None:
-                recorder.write(self._state_pub.topic_name, time.time_ns(), serialize_message(msg))
+                recorder.write(self._state_pub.topic_name, time.time_ns(), state_cdr)
             if result.events:
                 for alert in result.events:
                     self._publish_alert(alert, int(result.level))
