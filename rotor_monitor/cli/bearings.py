@@ -13,11 +13,10 @@ import io
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_speeds
+from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_speeds, write_output
 from rotor_monitor.errors import RotorMonitorError
 from rotor_monitor.physics.bearings import BearingSweep, sweep
 
@@ -147,24 +146,14 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _write(text: str, output: str | None) -> None:
-    if output is None:
-        sys.stdout.write(text)
-        return
-    try:
-        Path(output).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise RotorMonitorError(f"cannot write {output}: {exc.strerror or exc}") from None
-
-
 def run(args: argparse.Namespace) -> int:
     speeds, sweeps, name = compute(args.config, args.speeds)
     if args.format == "json":
-        _write(to_json(speeds, sweeps), args.output)
+        write_output(to_json(speeds, sweeps), args.output)
     elif args.format == "csv":
-        _write(to_csv(sweeps), args.output)
+        write_output(to_csv(sweeps), args.output)
     elif args.format == "table":
-        _write(to_table(sweeps, name), args.output)
+        write_output(to_table(sweeps, name), args.output)
     else:
         from rotor_monitor.plots.bearings import plot_bearing_coefficients
 

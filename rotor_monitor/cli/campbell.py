@@ -15,11 +15,10 @@ import io
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_orders, parse_speeds
+from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_orders, parse_speeds, write_output
 from rotor_monitor.errors import RotorMonitorError
 from rotor_monitor.physics.campbell import CampbellResult, campbell
 
@@ -270,25 +269,15 @@ def to_table(result: CampbellResult, name: str = "") -> str:
 # --------------------------------------------------------------------------- run
 
 
-def _write(text: str, output: str | None) -> None:
-    if output is None:
-        sys.stdout.write(text)
-        return
-    try:
-        Path(output).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise RotorMonitorError(f"cannot write {output}: {exc.strerror or exc}") from None
-
-
 def run(args: argparse.Namespace) -> int:
     result, cfg = compute(args.config, args.speeds, args.orders)
     name = cfg.rotor.name
     if args.format == "json":
-        _write(to_json(result, name), args.output)
+        write_output(to_json(result, name), args.output)
     elif args.format == "csv":
-        _write(to_csv(result), args.output)
+        write_output(to_csv(result), args.output)
     elif args.format == "table":
-        _write(to_table(result, name), args.output)
+        write_output(to_table(result, name), args.output)
     else:
         from rotor_monitor.plots.campbell import plot_campbell
 

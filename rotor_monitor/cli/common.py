@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from rotor_monitor.config import Config, default_config_path, load_config
+from rotor_monitor.errors import RotorMonitorError
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -55,3 +58,14 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
 
 def load_config_arg(path: str | None) -> Config:
     return load_config(path or default_config_path())
+
+
+def write_output(text: str, output: str | None) -> None:
+    """Write a command's text output to ``output`` (a path), or to stdout when it is None."""
+    if output is None:
+        sys.stdout.write(text)
+        return
+    try:
+        Path(output).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise RotorMonitorError(f"cannot write {output}: {exc.strerror or exc}") from None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -744,21 +744,7 @@ def _alert_of(want: _Want, stamp: int, speed: float, *, active: bool) -> Alert:
 
 
 def _cleared(alert: Alert, stamp: int, why: str) -> Alert:
-    return Alert(
-        stamp_ns=stamp,
-        concern=alert.concern,
-        code=alert.code,
-        level=Level.OK,
-        active=False,
-        message=f"{why}: {alert.message}",
-        speed_rad_s=alert.speed_rad_s,
-        critical=alert.critical,
-        mode=alert.mode,
-        margin_pct=alert.margin_pct,
-        required_margin_pct=alert.required_margin_pct,
-        time_to_critical_s=alert.time_to_critical_s,
-        dwell_s=alert.dwell_s,
-    )
+    return replace(alert, stamp_ns=stamp, level=Level.OK, active=False, message=f"{why}: {alert.message}")
 
 
 def _label_of(order: float, watched: tuple[WatchedOrder, ...]) -> str | None:
