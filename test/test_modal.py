@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -13,27 +12,10 @@ from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics.elements import DiscElement, ShaftElement
 from rotor_monitor.physics.modal import classify, mac, whirl_of_shapes
 from rotor_monitor.physics.rotor import RotorModel
-from rotor_monitor.physics.types import BearingCoefficients, Mode, Whirl
+from rotor_monitor.physics.types import Mode, Whirl
+from test.rotor_helpers import linear_bearing
 
 NAN = float("nan")
-
-
-@dataclass(frozen=True)
-class LinearTestBearing:
-    """Constant K, C (test stand-in for rotor_monitor.physics.bearings)."""
-
-    node: int
-    k: tuple = ((1e7, 0.0), (0.0, 1e7))
-    c: tuple = ((0.0, 0.0), (0.0, 0.0))
-    model: str = "linear"
-
-    def coefficients(self, speed_rad_s: float, static_load_n: np.ndarray) -> BearingCoefficients:
-        return BearingCoefficients(
-            self.node, self.model, speed_rad_s, np.asarray(static_load_n), NAN, NAN, np.array(self.k), np.array(self.c)
-        )
-
-    def min_speed_rad_s(self, static_load_n: np.ndarray) -> float:
-        return 0.0
 
 
 def iso(k: float) -> tuple:
@@ -52,7 +34,7 @@ def rigid_rotor(
     els = [ShaftElement(SPAN, SHAFT_D, youngs_modulus_pa=youngs_modulus_pa, density_kg_m3=density) for _ in range(2)]
     k = ((kb, 0.0), (0.0, kb if ky is None else ky))
     c = ((cb, 0.0), (0.0, cb))
-    return RotorModel(els, [DiscElement(1, MASS, ID, IP)], [LinearTestBearing(0, k, c), LinearTestBearing(2, k, c)])
+    return RotorModel(els, [DiscElement(1, MASS, ID, IP)], [linear_bearing(0, k, c), linear_bearing(2, k, c)])
 
 
 def test_disc_between_soft_bearings_modes_and_gyroscopic_split() -> None:
@@ -126,7 +108,7 @@ def test_jeffcott_centre_disc_on_massless_shaft() -> None:
     els = [ShaftElement(L / 2, d, youngs_modulus_pa=E, density_kg_m3=1e-3) for _ in range(2)]
     kb = 1e8
     model = RotorModel(
-        els, [DiscElement(1, 5.0, 0.01, 0.02)], [LinearTestBearing(0, iso(kb)), LinearTestBearing(2, iso(kb))]
+        els, [DiscElement(1, 5.0, 0.01, 0.02)], [linear_bearing(0, iso(kb)), linear_bearing(2, iso(kb))]
     )
     ks = 48 * E * (np.pi * d**4 / 64) / L**3
     k_eff = 1 / (1 / ks + 1 / (2 * kb))
@@ -145,7 +127,7 @@ def test_rigid_body_modes_on_soft_isotropic_bearings_default_rotor(default_confi
     bounce w^2 = 2k/m, rock w^2 = 2 k a^2 / J (at rest, no gyroscopic effect)."""
     cfg = load_config(default_config_path)
     k = 10.0  # k / (48 EI / L^3) ~ 1e-5: the shaft is rigid by comparison
-    model = RotorModel.from_config(cfg.rotor, bearings=[LinearTestBearing(b.node, iso(k)) for b in cfg.rotor.bearings])
+    model = RotorModel.from_config(cfg.rotor, bearings=[linear_bearing(b.node, iso(k)) for b in cfg.rotor.bearings])
     d, L, rho = 0.05, 1.5, 7810.0
     m_shaft = rho * np.pi * d**2 / 4 * L
     mass = m_shaft + 40.0
@@ -160,7 +142,7 @@ def test_rigid_body_modes_on_soft_isotropic_bearings_default_rotor(default_confi
 
 def test_isotropic_rest_gives_repeated_pairs_and_speed_splits_them(default_config_path) -> None:
     cfg = load_config(default_config_path)
-    bearings = [LinearTestBearing(b.node, iso(2e7), iso(1e3)) for b in cfg.rotor.bearings]
+    bearings = [linear_bearing(b.node, iso(2e7), iso(1e3)) for b in cfg.rotor.bearings]
     model = RotorModel.from_config(cfg.rotor, bearings=bearings)
     sol = model.solve(0.0)
     assert sol.eigenvalues.size == 48
@@ -176,7 +158,7 @@ def test_isotropic_rest_gives_repeated_pairs_and_speed_splits_them(default_confi
 
 def test_anisotropic_rest_gives_planar_modes(default_config_path) -> None:
     cfg = load_config(default_config_path)
-    bearings = [LinearTestBearing(b.node, ((1e7, 0.0), (0.0, 3e7)), iso(500.0)) for b in cfg.rotor.bearings]
+    bearings = [linear_bearing(b.node, ((1e7, 0.0), (0.0, 3e7)), iso(500.0)) for b in cfg.rotor.bearings]
     sol = RotorModel.from_config(cfg.rotor, bearings=bearings).solve(0.0)
     assert all(m.whirl is Whirl.PLANAR for m in sol.modes)
 
@@ -194,7 +176,7 @@ def test_whirl_labels_match_the_sampled_orbit(default_config_path) -> None:
     cfg = load_config(default_config_path)
     k = ((2e7, 4e6), (-6e6, 5e7))
     c = ((2e3, 0.0), (0.0, 3e3))
-    model = RotorModel.from_config(cfg.rotor, bearings=[LinearTestBearing(b.node, k, c) for b in cfg.rotor.bearings])
+    model = RotorModel.from_config(cfg.rotor, bearings=[linear_bearing(b.node, k, c) for b in cfg.rotor.bearings])
     sol = model.solve(250.0)
     checked = {Whirl.FORWARD: 0, Whirl.BACKWARD: 0, Whirl.MIXED: 0}
     for m in sol.modes:
@@ -234,7 +216,7 @@ def test_eigenvectors_are_eigenvectors_and_normalised_reproducibly(default_confi
     cfg = load_config(default_config_path)
     k = ((2e7, 4e6), (-6e6, 5e7))
     model = RotorModel.from_config(
-        cfg.rotor, bearings=[LinearTestBearing(b.node, k, iso(2e3)) for b in cfg.rotor.bearings]
+        cfg.rotor, bearings=[linear_bearing(b.node, k, iso(2e3)) for b in cfg.rotor.bearings]
     )
     a = model.state_matrix(120.0)
     one, two = model.solve(120.0), model.solve(120.0)

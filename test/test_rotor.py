@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 import scipy.linalg
@@ -13,27 +11,9 @@ from rotor_monitor.config import load_config
 from rotor_monitor.errors import ConfigError
 from rotor_monitor.physics.elements import DiscElement, ShaftElement
 from rotor_monitor.physics.rotor import RotorModel, eigenvalues_quadratic
-from rotor_monitor.physics.types import BearingCoefficients
+from test.rotor_helpers import linear_bearing
 
 NAN = float("nan")
-
-
-@dataclass(frozen=True)
-class LinearTestBearing:
-    """Constant K, C (test stand-in for rotor_monitor.physics.bearings)."""
-
-    node: int
-    k: tuple = ((1e7, 0.0), (0.0, 1e7))
-    c: tuple = ((0.0, 0.0), (0.0, 0.0))
-    model: str = "linear"
-
-    def coefficients(self, speed_rad_s: float, static_load_n: np.ndarray) -> BearingCoefficients:
-        return BearingCoefficients(
-            self.node, self.model, speed_rad_s, np.asarray(static_load_n), NAN, NAN, np.array(self.k), np.array(self.c)
-        )
-
-    def min_speed_rad_s(self, static_load_n: np.ndarray) -> float:
-        return 0.0
 
 
 def uniform_rotor(n_el: int, length: float = 1.5, d: float = 0.05, bearings=(), **kw) -> RotorModel:
@@ -47,7 +27,7 @@ def default_cfg(default_config_path):
 
 
 def default_model(cfg) -> RotorModel:
-    return RotorModel.from_config(cfg.rotor, bearings=[LinearTestBearing(b.node) for b in cfg.rotor.bearings])
+    return RotorModel.from_config(cfg.rotor, bearings=[linear_bearing(b.node) for b in cfg.rotor.bearings])
 
 
 # ------------------------------------------------------------------ statics
@@ -73,7 +53,7 @@ def test_three_equal_span_supports_reactions(n_el: int) -> None:
     Two-span continuous beam under uniform w: end reactions 3wl/8, middle 10wl/8 (W = 2wl).
     Hermite elements with the consistent load are exact at the nodes, so any even count works.
     """
-    bearings = [LinearTestBearing(0), LinearTestBearing(n_el // 2), LinearTestBearing(n_el)]
+    bearings = [linear_bearing(0), linear_bearing(n_el // 2), linear_bearing(n_el)]
     model = uniform_rotor(n_el, bearings=bearings)
     W = model.total_weight_n
     np.testing.assert_allclose(model.static_bearing_loads_n()[:, 1], [-3 / 16 * W, -5 / 8 * W, -3 / 16 * W], rtol=1e-10)
@@ -86,7 +66,7 @@ def test_lever_rule_and_extra_load() -> None:
     model = RotorModel(
         els,
         [disc],
-        [LinearTestBearing(0), LinearTestBearing(4)],
+        [linear_bearing(0), linear_bearing(4)],
         gravity_m_s2=10.0,
         extra_static_loads_n=[(5.0, 0.0), (0.0, -7.0)],
     )
@@ -96,7 +76,7 @@ def test_lever_rule_and_extra_load() -> None:
 def test_overhung_disc_statically_indeterminate_four_supports_balance() -> None:
     """Four supports, overhung disc: forces and moments about node 0 balance (equilibrium)."""
     els = [ShaftElement(0.2, 0.04) for _ in range(6)]
-    model = RotorModel(els, [DiscElement(6, 15.0, 0.01, 0.02)], [LinearTestBearing(n) for n in (0, 2, 3, 5)])
+    model = RotorModel(els, [DiscElement(6, 15.0, 0.01, 0.02)], [linear_bearing(n) for n in (0, 2, 3, 5)])
     loads = model.static_bearing_loads_n()
     f = model.gravity_load_n
     z = np.arange(7) * 0.2
@@ -109,7 +89,7 @@ def test_overhung_disc_statically_indeterminate_four_supports_balance() -> None:
 
 def test_single_bearing_is_a_mechanism() -> None:
     with pytest.raises(ConfigError, match=r"rotor\.bearings"):
-        uniform_rotor(3, bearings=[LinearTestBearing(1)])
+        uniform_rotor(3, bearings=[linear_bearing(1)])
 
 
 # ------------------------------------------------------------------ beams
@@ -168,7 +148,7 @@ def test_state_matrix_matches_generalized_pencil(default_cfg) -> None:
     cfg = default_cfg
     k = ((3e7, 1e7), (-2e7, 5e7))
     c = ((4e3, 1e3), (1e3, 6e3))
-    model = RotorModel.from_config(cfg.rotor, bearings=[LinearTestBearing(b.node, k, c) for b in cfg.rotor.bearings])
+    model = RotorModel.from_config(cfg.rotor, bearings=[linear_bearing(b.node, k, c) for b in cfg.rotor.bearings])
     speed = 200.0
     M, C, G, K = model.matrices(speed)
     ref = eigenvalues_quadratic(M, C + speed * G, K)
@@ -185,7 +165,7 @@ def test_state_matrix_matches_generalized_pencil(default_cfg) -> None:
 def test_matrices_place_bearing_blocks(default_cfg) -> None:
     k = ((1.0, 2.0), (3.0, 4.0))
     c = ((5.0, 6.0), (7.0, 8.0))
-    model = RotorModel.from_config(default_cfg.rotor, bearings=[LinearTestBearing(0, k, c), LinearTestBearing(5)])
+    model = RotorModel.from_config(default_cfg.rotor, bearings=[linear_bearing(0, k, c), linear_bearing(5)])
     _M, C, _G, K = model.matrices(0.0)
     np.testing.assert_array_equal(K[:2, :2] - model.K_shaft[:2, :2], k)
     np.testing.assert_array_equal(C[:2, :2], c)
@@ -198,6 +178,6 @@ def test_matrices_place_bearing_blocks(default_cfg) -> None:
 
 def test_rejects_bad_nodes() -> None:
     with pytest.raises(ValueError, match="disc node"):
-        uniform_rotor(2, discs=[DiscElement(3, 1.0, 0.1, 0.1)], bearings=[LinearTestBearing(0), LinearTestBearing(2)])
+        uniform_rotor(2, discs=[DiscElement(3, 1.0, 0.1, 0.1)], bearings=[linear_bearing(0), linear_bearing(2)])
     with pytest.raises(ValueError, match="two bearings"):
-        uniform_rotor(2, bearings=[LinearTestBearing(0), LinearTestBearing(0)])
+        uniform_rotor(2, bearings=[linear_bearing(0), linear_bearing(0)])
