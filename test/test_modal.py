@@ -15,7 +15,6 @@ from rotor_monitor.physics.rotor import RotorModel
 from rotor_monitor.physics.types import Mode, Whirl
 from test.rotor_helpers import linear_bearing
 
-NAN = float("nan")
 
 
 def iso(k: float) -> tuple:

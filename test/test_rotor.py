@@ -13,7 +13,6 @@ from rotor_monitor.physics.elements import DiscElement, ShaftElement
 from rotor_monitor.physics.rotor import RotorModel, eigenvalues_quadratic
 from test.rotor_helpers import linear_bearing
 
-NAN = float("nan")
 
 
 def uniform_rotor(n_el: int, length: float = 1.5, d: float = 0.05, bearings=(), **kw) -> RotorModel:
