@@ -16,7 +16,6 @@ from rotor_monitor.physics.types import Mode, Whirl
 from test.rotor_helpers import linear_bearing
 
 
-
 def iso(k: float) -> tuple:
     return ((k, 0.0), (0.0, k))
 

@@ -14,7 +14,6 @@ from rotor_monitor.physics.rotor import RotorModel, eigenvalues_quadratic
 from test.rotor_helpers import linear_bearing
 
 
-
 def uniform_rotor(n_el: int, length: float = 1.5, d: float = 0.05, bearings=(), **kw) -> RotorModel:
     els = [ShaftElement(length / n_el, d, youngs_modulus_pa=2e11, density_kg_m3=7810.0) for _ in range(n_el)]
     return RotorModel(els, kw.pop("discs", ()), bearings, **kw)
