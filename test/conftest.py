@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from test.ros.harness import namespaces_available
+
 os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -22,3 +24,15 @@ def repo() -> Path:
 @pytest.fixture(scope="session")
 def default_config_path() -> Path:
     return REPO / "config" / "pump_rotor.yaml"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "live: starts real ROS processes inside a fresh network namespace")
+
+
+@pytest.fixture(scope="session")
+def can_unshare() -> bool:
+    """Skip unless this process may make a fresh network + mount namespace (root, unshare, nsenter)."""
+    if not namespaces_available():
+        pytest.skip("needs root with unshare -n -m and nsenter (a fresh network namespace)")
+    return True

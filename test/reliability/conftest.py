@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import pytest
 
-from test.ros.harness import namespaces_available
-
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
@@ -20,14 +18,6 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "reliability: load, soak, fault and hostile-input tests (issue 8)")
-    config.addinivalue_line("markers", "live: starts real ROS processes inside a fresh network namespace")
-
-
-@pytest.fixture(scope="session")
-def can_unshare() -> bool:
-    if not namespaces_available():
-        pytest.skip("needs root with unshare -n -m and nsenter (a fresh network namespace)")
-    return True
 
 
 # --------------------------------------------------------------------------- figures for bench/bench_reliability.py

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import pytest
 
-from test.ros.harness import namespaces_available
-
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
@@ -15,11 +13,3 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "ros: ROS 2 tests (rclpy, DDS); live ones start processes in a namespace")
-    config.addinivalue_line("markers", "live: starts real ROS processes inside a fresh network namespace")
-
-
-@pytest.fixture(scope="session")
-def can_unshare() -> bool:
-    if not namespaces_available():
-        pytest.skip("needs root with unshare -n -m and nsenter (a fresh network namespace)")
-    return True
