@@ -12,12 +12,10 @@ import csv
 import io
 import json
 import math
-import sys
 
 import numpy as np
 
-from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_speeds, write_output
-from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
 from rotor_monitor.physics.bearings import BearingSweep, sweep
 
 KEYS = (
@@ -50,8 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="a:b:n (n speeds from a to b) or a comma list, rad/s (default: the config's analysis range, 30 points)",
     )
-    parser.add_argument("--format", choices=("table", "csv", "json", "png"), default="table")
-    parser.add_argument("-o", "--output", default=None, help=f"output file (default: stdout; png: {DEFAULT_PNG})")
+    add_output_arguments(parser, DEFAULT_PNG)
     parser.set_defaults(func=run)
 
 
@@ -148,19 +145,16 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     speeds, sweeps, name = compute(args.config, args.speeds)
-    if args.format == "json":
-        write_output(to_json(speeds, sweeps), args.output)
-    elif args.format == "csv":
-        write_output(to_csv(sweeps), args.output)
-    elif args.format == "table":
-        write_output(to_table(sweeps, name), args.output)
-    else:
+
+    def plot(out: str):
         from rotor_monitor.plots.bearings import plot_bearing_coefficients
 
-        out = args.output or DEFAULT_PNG
-        try:
-            path = plot_bearing_coefficients(sweeps, out, title=name)
-        except OSError as exc:
-            raise RotorMonitorError(f"cannot write {out}: {exc.strerror or exc}") from None
-        print(f"wrote {path}", file=sys.stderr)
+        return plot_bearing_coefficients(sweeps, out, title=name)
+
+    texts = {
+        "json": lambda: to_json(speeds, sweeps),
+        "csv": lambda: to_csv(sweeps),
+        "table": lambda: to_table(sweeps, name),
+    }
+    emit(args.format, args.output, texts, plot, DEFAULT_PNG)
     return 0

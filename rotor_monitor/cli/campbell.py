@@ -14,12 +14,17 @@ import csv
 import io
 import json
 import math
-import sys
 
 import numpy as np
 
-from rotor_monitor.cli.common import add_config_argument, load_config_arg, parse_orders, parse_speeds, write_output
-from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.cli.common import (
+    add_config_argument,
+    add_output_arguments,
+    emit,
+    load_config_arg,
+    parse_orders,
+    parse_speeds,
+)
 from rotor_monitor.physics.campbell import CampbellResult, campbell
 
 DEFAULT_PNG = "campbell.png"
@@ -48,8 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="excitation orders for critical speeds, e.g. 1,2 (default: analysis.critical_speed_orders)",
     )
-    parser.add_argument("--format", choices=("table", "csv", "json", "png"), default="table")
-    parser.add_argument("-o", "--output", default=None, help=f"output file (default: stdout; png: {DEFAULT_PNG})")
+    add_output_arguments(parser, DEFAULT_PNG)
     parser.set_defaults(func=run)
 
 
@@ -272,19 +276,16 @@ def to_table(result: CampbellResult, name: str = "") -> str:
 def run(args: argparse.Namespace) -> int:
     result, cfg = compute(args.config, args.speeds, args.orders)
     name = cfg.rotor.name
-    if args.format == "json":
-        write_output(to_json(result, name), args.output)
-    elif args.format == "csv":
-        write_output(to_csv(result), args.output)
-    elif args.format == "table":
-        write_output(to_table(result, name), args.output)
-    else:
+
+    def plot(out: str):
         from rotor_monitor.plots.campbell import plot_campbell
 
-        out = args.output or DEFAULT_PNG
-        try:
-            path = plot_campbell(result, out, title=name, operating_range_rad_s=cfg.analysis.speed_range_rad_s)
-        except OSError as exc:
-            raise RotorMonitorError(f"cannot write {out}: {exc.strerror or exc}") from None
-        print(f"wrote {path}", file=sys.stderr)
+        return plot_campbell(result, out, title=name, operating_range_rad_s=cfg.analysis.speed_range_rad_s)
+
+    texts = {
+        "json": lambda: to_json(result, name),
+        "csv": lambda: to_csv(result),
+        "table": lambda: to_table(result, name),
+    }
+    emit(args.format, args.output, texts, plot, DEFAULT_PNG)
     return 0

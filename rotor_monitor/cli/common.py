@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -69,3 +70,31 @@ def write_output(text: str, output: str | None) -> None:
         Path(output).write_text(text, encoding="utf-8")
     except OSError as exc:
         raise RotorMonitorError(f"cannot write {output}: {exc.strerror or exc}") from None
+
+
+OUTPUT_FORMATS = ("table", "csv", "json", "png")
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, default_png: str) -> None:
+    """--format table|csv|json|png and -o FILE, as the bearings and campbell commands take them."""
+    parser.add_argument("--format", choices=OUTPUT_FORMATS, default="table")
+    parser.add_argument("-o", "--output", default=None, help=f"output file (default: stdout; png: {default_png})")
+
+
+def emit(
+    fmt: str,
+    output: str | None,
+    texts: Mapping[str, Callable[[], str]],
+    plot: Callable[[str], Path],
+    default_png: str,
+) -> None:
+    """Write the ``fmt`` rendering: a text from ``texts`` to ``output``/stdout, or ``plot`` to a PNG."""
+    if fmt != "png":
+        write_output(texts[fmt](), output)
+        return
+    out = output or default_png
+    try:
+        path = plot(out)
+    except OSError as exc:
+        raise RotorMonitorError(f"cannot write {out}: {exc.strerror or exc}") from None
+    print(f"wrote {path}", file=sys.stderr)
