@@ -198,18 +198,21 @@ def test_memory_descriptors_threads_flat(run):
 
 
 def test_bag_size_as_predicted(run):
-    """The bag grows linearly with the samples: its final size is what the recorder's byte count per
-    received sample early in the soak predicts (within 5 %); no index or buffer grows on the side."""
+    """The bag grows linearly with its messages: its final size is what the recorder's bytes per message
+    in the first third of the session predict (within 5 %); no index or buffer grows on the side.
+
+    Bytes and messages come from one recording status (one instant), taken once the bag is large
+    enough that the chunk still in the writer's memory (<= 0.25 s of data) is a small part of it."""
+    meta = yaml.safe_load((run["bag"] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    total_messages = int(meta["message_count"])
     rec = [s for s in run["probe"]["statuses"] if s["name"] == "recording"]
-    early = [s for s in rec if int(s["values"]["messages_written"]) > 5000]
+    early = [s for s in rec if int(s["values"]["messages_written"]) >= max(5000, total_messages // 3)]
     assert early, "recording reported progress"
     first = early[0]["values"]
-    inputs = [s for s in run["probe"]["statuses"] if s["name"] == "speed input" and s["recv_ns"] <= early[0]["recv_ns"]]
-    received_then = int(inputs[-1]["values"]["samples_received"])
-    per_sample = int(first["bytes_written"]) / received_then
-    received = int(_last_input(run)["samples_received"])
-    predicted = per_sample * received
+    per_message = int(first["bytes_written"]) / int(first["messages_written"])
+    predicted = per_message * total_messages
     actual = nk.bag_bytes(run["bag"])
+    received = int(_last_input(run)["samples_received"])
     RESULTS["bag_predicted_bytes"] = predicted
     RESULTS["bag_bytes_per_sample"] = actual / received
     assert abs(actual - predicted) / predicted < 0.05, (actual, predicted)
