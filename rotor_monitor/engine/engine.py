@@ -9,12 +9,12 @@ same samples with the same config give bit-identical states.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from rotor_monitor.config import Config, MonitorConfig, WatchedOrder
 from rotor_monitor.engine.margins import (
@@ -46,6 +46,19 @@ LABEL_REFRESH_REL = 0.005
 LABEL_MATCH_RTOL = 0.02
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
+
+try:  # numpy's own LAPACK gufunc behind np.linalg.eigvals, without the wrapper's checks (~10 us)
+    from numpy.linalg import _umath_linalg
+
+    def _eigvals(a: np.ndarray) -> np.ndarray:
+        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
+        return _umath_linalg.eigvals(a, signature="d->D")
+
+except ImportError:  # pragma: no cover - another numpy layout
+
+    def _eigvals(a: np.ndarray) -> np.ndarray:
+        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
+        return np.asarray(np.linalg.eigvals(a), dtype=complex)
 
 
 def _rpm(speed_rad_s: float) -> float:
@@ -91,7 +104,41 @@ class _Want:
     dwell_s: float = 0.0
 
 
-@dataclass(frozen=True)
+class _Roots:
+    """The modes (roots with Im > 0) at one speed as arrays, with their whirl and branch labels.
+
+    The hot path works on these arrays; Mode objects are built only for the few modes a state
+    carries (nearest the order lines, least damped, weakest excitable).
+    """
+
+    __slots__ = ("branches", "forward", "indices", "roots", "whirls")
+
+    def __init__(
+        self,
+        indices: np.ndarray,
+        roots: np.ndarray,
+        whirls: tuple[Whirl, ...],
+        branches: tuple[int, ...],
+        forward: np.ndarray | None = None,
+    ) -> None:
+        self.indices = indices  # position of each root in the eigenvalue array of its solve
+        self.roots = roots
+        self.whirls = whirls
+        self.branches = branches
+        if forward is None:
+            forward = np.fromiter((w is Whirl.FORWARD for w in whirls), dtype=bool, count=len(whirls))
+        self.forward = forward  # whirl is FORWARD, per root
+
+    def modes(self, picks: list[int]) -> list[Mode]:
+        """Mode objects (as ``modes_from_roots`` builds them) for the roots at positions ``picks``."""
+        return modes_from_roots(
+            self.indices[picks].tolist(),
+            self.roots[picks],
+            [self.whirls[k] for k in picks],
+            [self.branches[k] for k in picks],
+        )
+
+
 class _LabelledRoots:
     """Roots (Im > 0) with whirl and branch labels, in the order of the last full solve's modes.
 
@@ -99,12 +146,35 @@ class _LabelledRoots:
     ``previous`` (speed, roots) at the sample before, for a linear prediction of where they go.
     """
 
-    anchor_speed_rad_s: float
-    speed_rad_s: float
-    labels: tuple[Mode, ...]
-    roots: np.ndarray
-    real_roots: int
-    previous: tuple[float, np.ndarray] | None = None
+    __slots__ = (
+        "anchor_speed_rad_s",
+        "branches",
+        "forward",
+        "previous",
+        "real_roots",
+        "roots",
+        "speed_rad_s",
+        "whirls",
+    )
+
+    def __init__(  # noqa: PLR0917
+        self,
+        anchor_speed_rad_s: float,
+        speed_rad_s: float,
+        whirls: tuple[Whirl, ...],
+        branches: tuple[int, ...],
+        roots: np.ndarray,
+        real_roots: int,
+        previous: tuple[float, np.ndarray] | None = None,
+    ) -> None:
+        self.anchor_speed_rad_s = anchor_speed_rad_s
+        self.speed_rad_s = speed_rad_s
+        self.whirls = whirls
+        self.branches = branches
+        self.roots = roots
+        self.real_roots = real_roots
+        self.previous = previous
+        self.forward = np.fromiter((w is Whirl.FORWARD for w in whirls), dtype=bool, count=len(whirls))
 
     def predicted(self, speed: float) -> np.ndarray:
         if self.previous is None or self.previous[0] == self.speed_rad_s:
@@ -114,35 +184,45 @@ class _LabelledRoots:
         return self.roots + slope * (speed - self.speed_rad_s)
 
 
-def _inherit_labels(
-    speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots
-) -> tuple[tuple[Mode, ...], _LabelledRoots] | None:
-    """Give each root (Im > 0) the labels of its predicted reference root; None when not clear-cut."""
-    pos = np.flatnonzero(eigenvalues.imag > 0)
-    if pos.size != ref.roots.size or np.count_nonzero(eigenvalues.imag == 0) != ref.real_roots:
+def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) -> tuple[_Roots, _LabelledRoots] | None:
+    """Give each root (Im > 0) the labels of its predicted reference root; None when not clear-cut.
+
+    Clear-cut: every root's nearest predicted root is a different one, within LABEL_MATCH_RTOL, and
+    less than half as far as its runner-up. Then this nearest-root matching is also the optimal
+    assignment (each root sits at its row minimum), so no assignment solver is needed.
+    """
+    im = eigenvalues.imag
+    pos = np.flatnonzero(im > 0)
+    m = pos.size
+    if m != ref.roots.size or np.count_nonzero(im == 0) != ref.real_roots:
         return None
-    if pos.size == 0:
-        return (), ref
+    if m == 0:
+        empty = np.zeros(0, dtype=np.intp)
+        return _Roots(empty, np.zeros(0, dtype=complex), (), ()), ref
     lam = eigenvalues[pos]
     target = ref.predicted(speed)
-    cost = np.abs(lam[:, None] - target[None, :]) / np.abs(target)[None, :]
-    rows, cols = linear_sum_assignment(cost)
-    matched = cost[rows, cols]
+    cost = np.abs(lam[:, None] - target[None, :])
+    cost /= np.abs(target)[None, :]
+    best = cost.argmin(axis=1)
+    if m > 1 and np.bincount(best, minlength=m).max() > 1:
+        return None
+    rows = np.arange(m)
+    matched = cost[rows, best]
     if matched.max() > LABEL_MATCH_RTOL:
         return None
-    if cost.shape[1] > 1:
-        cost[rows, cols] = np.inf
-        if np.any(matched > 0.5 * cost.min(axis=1)[rows]):
+    if m > 1:
+        cost[rows, best] = np.inf
+        if np.any(matched > 0.5 * cost.min(axis=1)):
             return None
-    ordered = np.empty_like(ref.roots)
-    ordered[cols] = lam[rows]
-    labels = [ref.labels[c] for c in cols.tolist()]
-    modes = modes_from_roots(pos[rows].tolist(), lam[rows], [m.whirl for m in labels], [m.branch for m in labels])
-    modes.sort(key=lambda m: (m.frequency_rad_s, m.eigenvalue.real))
-    follow = _LabelledRoots(
-        ref.anchor_speed_rad_s, speed, ref.labels, ordered, ref.real_roots, (ref.speed_rad_s, ref.roots)
-    )
-    return tuple(modes), follow
+    ordered = np.empty_like(lam)
+    ordered[best] = lam
+    indices = np.empty(m, dtype=np.intp)
+    indices[best] = pos
+    follow = copy.copy(ref)  # same labels (and their forward mask), new roots
+    follow.speed_rad_s = speed
+    follow.roots = ordered
+    follow.previous = (ref.speed_rad_s, ref.roots)
+    return _Roots(indices, ordered, ref.whirls, ref.branches, ref.forward), follow
 
 
 class _BandTrack:
@@ -258,6 +338,7 @@ class MonitorEngine:
         self._stale = False
         self._last_reject_ns: int | None = None
         self._labels: _LabelledRoots | None = None
+        self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
 
     # ------------------------------------------------------------------ set-up
 
@@ -417,7 +498,7 @@ class MonitorEngine:
     def _evaluate(self, stamp: int, raw: float, speed: float, acceleration: float, events: list[Alert]) -> MonitorState:
         mon = self._mon
         wants: dict[tuple[str, ...], _Want] = {}
-        modes: tuple[Mode, ...] | None = None
+        modes: _Roots | None = None
         bearings: tuple[BearingCoefficients, ...] = ()
         note = ""
         if speed < -mon.reverse_rotation_threshold_rad_s:
@@ -438,7 +519,7 @@ class MonitorEngine:
                 )
         else:
             try:
-                modes, bearings = self.modes_at(speed)
+                modes, bearings = self._roots_at(speed)
             except ModelNotApplicable as exc:
                 note = f"model does not apply: {exc}"
         if self._last_reject_ns is not None and stamp - self._last_reject_ns <= mon.bad_sample_hold_s * NS:
@@ -481,7 +562,16 @@ class MonitorEngine:
         )
 
     def modes_at(self, speed: float) -> tuple[tuple[Mode, ...], tuple[BearingCoefficients, ...]]:
-        """Modes and bearings at this speed: exact eigenvalues of the state matrix at this speed.
+        """Modes (sorted by frequency) and bearings at this speed, as the hot path finds them.
+
+        Advances the label memory like a sample does. Raises ModelNotApplicable.
+        """
+        roots, bearings = self._roots_at(speed)
+        order = np.lexsort((roots.roots.real, roots.roots.imag)).tolist()
+        return tuple(roots.modes(order)), bearings
+
+    def _roots_at(self, speed: float) -> tuple[_Roots, tuple[BearingCoefficients, ...]]:
+        """Roots and bearings at this speed: exact eigenvalues of the state matrix at this speed.
 
         Whirl sense and branch come from a full solve (eigenvectors, MAC against the Campbell
         diagram) whenever the speed has moved LABEL_REFRESH_REL from the last one or the roots cannot
@@ -491,18 +581,23 @@ class MonitorEngine:
         coefficients = self.model.bearing_coefficients(speed)
         ref = self._labels
         if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= LABEL_REFRESH_REL * ref.anchor_speed_rad_s:
-            roots = np.linalg.eigvals(self.model.state_matrix(speed, coefficients))
-            inherited = _inherit_labels(speed, np.asarray(roots, dtype=complex), ref)
+            roots = _eigvals(self.model.state_matrix(speed, coefficients))
+            inherited = _inherit_labels(speed, roots, ref)
             if inherited is not None:
                 self._labels = inherited[1]
-                return inherited[0], tuple(coefficients)
+                return inherited[0], coefficients
         solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed, coefficients))
-        roots = np.array([m.eigenvalue for m in solution.modes], dtype=complex)
+        modes = solution.modes
+        indices = np.array([m.index for m in modes], dtype=np.intp)
+        values = solution.eigenvalues[indices]
+        whirls = tuple(m.whirl for m in modes)
+        branches = tuple(m.branch for m in modes)
         previous = None
-        if ref is not None and ref.labels and [m.branch for m in ref.labels] == [m.branch for m in solution.modes]:
+        if ref is not None and ref.branches and ref.branches == branches:
             previous = (ref.speed_rad_s, ref.roots)  # same branches in the same order: keep the slope
-        self._labels = _LabelledRoots(speed, speed, solution.modes, roots, len(solution.overdamped), previous)
-        return solution.modes, solution.bearings
+        labels = _LabelledRoots(speed, speed, whirls, branches, values, len(solution.overdamped), previous)
+        self._labels = labels
+        return _Roots(indices, values, whirls, branches, labels.forward), solution.bearings
 
     def _proximities(self, speed: float) -> tuple[CriticalProximity, ...]:
         out = []
@@ -636,23 +731,44 @@ class MonitorEngine:
         return None
 
     def _stability_wants(
-        self, speed: float, modes: tuple[Mode, ...], wants: dict[tuple[str, ...], _Want]
+        self, speed: float, roots: _Roots, wants: dict[tuple[str, ...], _Want]
     ) -> tuple[float, tuple[ModeView, ...]]:
+        """Views of the modes nearest the watched order lines, and the stability alerts they ask for.
+
+        Vectorised over the modes; orderings as the sorted Mode lists had them: modes by (frequency,
+        real part), views by (order separation, frequency), least damped by (log dec, frequency).
+        """
         mon = self._mon
-        views = []
-        for mode in modes:
-            best_order, best_sep = math.nan, math.inf
-            for watched in mon.watched_orders:
-                line = watched.order * speed
-                sep = abs(mode.frequency_rad_s - line) / line * 100.0
-                if sep < best_sep:
-                    best_order, best_sep = watched.order, sep
-            views.append(ModeView(mode, best_order, best_sep))
-        views.sort(key=lambda v: (v.order_separation_pct, v.mode.frequency_rad_s))
-        nearest = tuple(views[: mon.nearest_modes])
-        if not modes:
-            return math.nan, nearest
-        least = min(modes, key=lambda m: (m.log_decrement, m.frequency_rad_s))
+        lam = roots.roots
+        if lam.size == 0:
+            return math.nan, ()
+        re, freq = lam.real, lam.imag
+        logdec = -2.0 * np.pi * re / freq
+        orders = self._orders
+        if orders.size:
+            lines = orders * speed
+            with np.errstate(over="ignore"):  # a speed of 1e-300 rad/s: inf, as float division gives
+                sep_all = np.abs(freq[None, :] - lines[:, None]) / lines[:, None] * 100.0
+            pick = sep_all.argmin(axis=0)
+            cols = np.arange(lam.size)
+            sep = sep_all[pick, cols]
+            nearest_order = orders[pick]
+        else:
+            sep = np.full(lam.size, math.inf)
+            nearest_order = np.full(lam.size, math.nan)
+        by_view = np.lexsort((re, freq, sep))
+        least_k = int(np.lexsort((re, freq, logdec))[0])
+        shown = by_view[: mon.nearest_modes].tolist()
+        excitable = np.flatnonzero(roots.forward & (sep <= mon.excitation_band_pct))
+        weakest_k = -1
+        if excitable.size:
+            keys = (re[excitable], sep[excitable], freq[excitable], logdec[excitable])
+            weakest_k = int(excitable[np.lexsort(keys)[0]])
+        wanted = [*shown, least_k] if weakest_k < 0 else [*shown, least_k, weakest_k]
+        picks = list(dict.fromkeys(wanted))  # one Mode object per root, shared as before
+        mode_of = dict(zip(picks, roots.modes(picks)))
+        nearest = tuple(ModeView(mode_of[k], float(nearest_order[k]), float(sep[k])) for k in shown)
+        least = mode_of[least_k]
         if least.log_decrement < 0.0:
             wants[("stability", "unstable")] = _Want(
                 Concern.STABILITY,
@@ -673,11 +789,8 @@ class MonitorEngine:
                 margin_pct=(onset - speed) / speed * 100.0,
                 required_margin_pct=mon.stability_onset_margin_pct,
             )
-        excitable = [
-            v.mode for v in views if v.mode.whirl == Whirl.FORWARD and v.order_separation_pct <= mon.excitation_band_pct
-        ]
-        if excitable:
-            weakest = min(excitable, key=lambda m: (m.log_decrement, m.frequency_rad_s))
+        if weakest_k >= 0:
+            weakest = mode_of[weakest_k]
             if 0.0 <= weakest.log_decrement < mon.min_log_decrement:
                 wants[("stability", "low_damping")] = _Want(
                     Concern.STABILITY,
