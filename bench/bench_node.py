@@ -13,7 +13,7 @@ Figures:
 - baseline measured in the same run: MonitorEngine.process alone in this process (ms per sample),
   and the ratio node CPU time per sample / engine time per sample.
 
-Usage: ``.venv/bin/python bench/bench_node.py [--seconds 60] [--rate-hz 1000] [--executor single]``
+Usage: ``.venv/bin/python bench/bench_node.py [--seconds 60] [--rate-hz 1000] [--executor fast|single|multi]``
 """
 
 from __future__ import annotations
@@ -228,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=1000.0)
-    parser.add_argument("--executor", choices=("single", "multi"), default="single")
+    parser.add_argument("--executor", choices=("fast", "single", "multi"), default="fast")
     parser.add_argument("--json", action="store_true", help="also print the figures as JSON")
     parser.add_argument("--listener", metavar="OUT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)

@@ -4,3 +4,5 @@ export FASTDDS_BUILTIN_TRANSPORTS=SHM
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export PYTHONDONTWRITEBYTECODE=1
 export MPLBACKEND=Agg
+# One BLAS thread: 48 x 48 eigenproblems gain nothing from more, and lose milliseconds to a busy core.
+export OPENBLAS_NUM_THREADS=1

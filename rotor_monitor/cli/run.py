@@ -9,7 +9,7 @@ import sys
 
 from rotor_monitor.errors import RotorMonitorError
 
-EXECUTORS = ("single", "multi")  # rclpy.experimental.EventsExecutor (7.1.6) ignores SIGINT here
+EXECUTORS = ("fast", "single", "multi")  # rclpy.experimental.EventsExecutor (7.1.6) ignores SIGINT here
 _NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
 
 
@@ -28,7 +28,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="comma list of namespaces: one node per pump in this process (e.g. pump1,pump2)",
     )
     parser.add_argument(
-        "--executor", choices=EXECUTORS, default="single", help="rclpy executor (default: single-threaded)"
+        "--executor",
+        choices=EXECUTORS,
+        default="fast",
+        help=(
+            "fast (default): speed samples straight from the subscription, a single-threaded executor for the"
+            " rest every 10 ms; single or multi: plain rclpy executor.spin()"
+        ),
     )
     parser.add_argument(
         "--list-parameters", action="store_true", help="print the node's parameters with defaults and exit"
@@ -57,6 +63,7 @@ def list_parameters() -> int:
 
 
 def make_executor(kind: str, context: object = None) -> object:
+    """The rclpy executor for ``--executor`` (``fast`` spins a single-threaded one through spin_fast)."""
     import rclpy.executors
 
     if kind == "multi":
@@ -84,7 +91,12 @@ def run(args: argparse.Namespace) -> int:
         for node in nodes:
             executor.add_node(node)
         with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
-            executor.spin()
+            if args.executor == "fast":
+                from rotor_monitor.ros.spin import spin_fast
+
+                spin_fast(executor, nodes)
+            else:
+                executor.spin()
         return 0
     except RotorMonitorError as exc:
         print(f"rotor-monitor run: error: {exc}", file=sys.stderr)

@@ -243,21 +243,32 @@ class RotorMonitorNode(Node):
         """Speed callback: this sample, then any already queued behind it (up to DRAIN_LIMIT).
 
         Taking queued samples straight from the subscription skips one executor round per sample
-        (about 0.4 ms in rclpy), which is what lets the node catch up after a burst.
+        (about 0.35 ms in rclpy), which is what lets the node catch up after a burst.
         """
         self._on_sample(cdr, info)
+        self.drain_speed()
+
+    @property
+    def speed_subscription(self) -> Any:
+        """The speed subscription (None while closed), for :func:`rotor_monitor.ros.spin.spin_fast`."""
+        return self._subscription
+
+    def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
+        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many."""
         sub = self._subscription
-        for _ in range(DRAIN_LIMIT):
-            if sub is None:
-                return
+        done = 0
+        while done < limit and sub is not None:
             try:
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, True)
             except Exception:  # destroyed while shutting down: the executor takes over again
-                return
+                break
             if taken is None:
-                return
+                break
             self._on_sample(taken[0], taken[1])
+            done += 1
+            sub = self._subscription
+        return done
 
     def _on_sample(self, cdr: bytes, info: dict) -> None:
         """One speed sample: decode, record raw, process, publish. Never raises."""

@@ -9,11 +9,12 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-# Speed input: best effort matches reliable and best-effort publishers alike; a deep queue rides
-# out executor hiccups at 1 kHz without blocking the publisher.
+# Speed input: best effort matches reliable and best-effort publishers alike; a deep queue (1 s
+# at 1 kHz) rides out hiccups (a chunk write, a diagnostics report, a busy machine) without loss.
+SPEED_INPUT_DEPTH = 1000
 SPEED_INPUT = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=100,
+    depth=SPEED_INPUT_DEPTH,
     reliability=ReliabilityPolicy.BEST_EFFORT,
     durability=DurabilityPolicy.VOLATILE,
 )

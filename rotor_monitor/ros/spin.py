@@ -1,0 +1,71 @@
+"""A spin loop for the speed hot path: samples without an executor round each.
+
+rclpy's SingleThreadedExecutor costs about 0.35 ms of Python per callback here (it rebuilds its
+wait set over every timer, service and subscription of the node each round), which alone would
+use a third of a core at 1 kHz. ``spin_fast`` waits on the speed subscriptions only, with rcl's
+own wait set (the same ``_rclpy.WaitSet`` the executor uses), and takes every queued sample
+straight away; the executor still runs everything else (timers, parameter services, shutdown)
+once every ``executor_period_s``, and whenever it finds a speed sample ready it handles it too.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+#: The executor's round for timers, services and shutdown: at most this long apart (s).
+EXECUTOR_PERIOD_S = 0.01
+#: Samples taken per node and wake-up before the loop looks at the clock again.
+DRAIN_PER_WAKE = 200
+
+
+def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float = EXECUTOR_PERIOD_S) -> None:
+    """Spin ``executor`` (which holds ``nodes``) until its context shuts down, speed samples first.
+
+    Each node offers ``speed_subscription`` (or None) and ``drain_speed(limit)``. Returns when the
+    context is shut down (SIGINT/SIGTERM through rclpy's signal handlers); raises what the
+    executor raises otherwise.
+    """
+    context = executor.context
+    wait_set: Any = None
+    wait_subs: tuple[Any, ...] = ()
+    next_round = 0.0
+    while context.ok():
+        now = time.monotonic()
+        if now >= next_round:
+            executor.spin_once(timeout_sec=0.0)
+            next_round = time.monotonic() + executor_period_s
+            continue
+        subs = tuple(s for s in (n.speed_subscription for n in nodes) if s is not None)
+        if not subs:
+            executor.spin_once(timeout_sec=max(next_round - now, 0.0))
+            continue
+        if subs != wait_subs:
+            wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, context.handle)
+            wait_subs = subs
+        timeout_ns = max(int((next_round - now) * 1e9), 0)
+        try:
+            with contextlib.ExitStack() as stack:
+                stack.enter_context(context.handle)
+                for sub in subs:
+                    stack.enter_context(sub.handle)
+                wait_set.clear_entities()
+                for sub in subs:
+                    wait_set.add_subscription(sub.handle)
+                wait_set.wait(timeout_ns)
+                ready = wait_set.get_ready_entities("subscription")
+        except Exception:  # a subscription destroyed meanwhile (parameter change, shutdown): look again
+            if not context.ok():
+                return
+            wait_subs = ()
+            continue
+        if not ready:
+            continue
+        for node in nodes:
+            sub = node.speed_subscription
+            if sub is not None and sub.handle.pointer in ready:
+                node.drain_speed(DRAIN_PER_WAKE)
