@@ -327,6 +327,11 @@ class MonitorEngine:
                 f"({type(exc).__name__}: {exc}); check the magnitudes of the rotor's values"
             ) from None
         self.watched_criticals = self._watch(self.campbell.critical_speeds, mon)
+        self._where = tuple(  # how alerts name each watched critical
+            f"{w.label} critical {w.critical.speed_rad_s:.1f} rad/s ({_rpm(w.critical.speed_rad_s):.0f} rpm, branch"
+            f" {w.critical.branch}, {w.critical.whirl.value}, AF {w.amplification_factor:.1f})"
+            for w in self.watched_criticals
+        )
         self._tracks = [_BandTrack() for _ in self.watched_criticals]
         self._trend = _Trend(mon.trend_window_s)
         self._active: dict[tuple[str, ...], Alert] = {}
@@ -649,10 +654,7 @@ class MonitorEngine:
                 track.error_time_ns += stamp - track.error_since_ns
                 track.error_since_ns = None
             key = ("proximity", str(watched.index))
-            where = (
-                f"{watched.label} critical {c:.1f} rad/s ({_rpm(c):.0f} rpm, branch {critical.branch},"
-                f" {critical.whirl.value}, AF {watched.amplification_factor:.1f})"
-            )
+            where = self._where[watched.index]
             if band == Level.OK and previous > Level.OK and track.warn_since_ns is not None:
                 if side != track.entry_side:
                     error_s = track.error_time_ns / NS
