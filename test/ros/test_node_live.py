@@ -389,19 +389,21 @@ def test_shipped_params_file_applies_in_any_namespace(ns, tmp_path):
     assert proc.stop(signal.SIGINT, 30) == 0, proc.tail()
 
 
-def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path):
+@pytest.mark.parametrize("executor", ["fast", "single"])
+def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path, executor):
+    """Both spins (spin_fast, the default, and plain executor.spin) serve every node of the process."""
     proc = ns.rotor_monitor(
-        "run", "--pumps", "p1,p2", "--ros-args", "-p", "recording.enabled:=true",
-        "-p", f"recording.folder:={tmp_path}", name="pumps",
+        "run", "--pumps", "p1,p2", "--executor", executor, "--ros-args", "-p", "recording.enabled:=true",
+        "-p", f"recording.folder:={tmp_path}", name=f"pumps_{executor}",
     )  # fmt: skip
     probe = ns.probe(
         "/p1/rotor_monitor/campbell=rotor_monitor_msgs/msg/CampbellDiagram@latched",
         "/p2/rotor_monitor/campbell=rotor_monitor_msgs/msg/CampbellDiagram@latched",
-        name="probe_pumps",
+        name=f"probe_pumps_{executor}",
     )
     sim = ns.rotor_monitor(
         "simulate", "--topic", "/p2/speed", "--profile", "0:100,1:110", "--rate-hz", "50",
-        "--wait-subscribers", "1", name="sim_p2",
+        "--wait-subscribers", "1", name=f"sim_p2_{executor}",
     )  # fmt: skip
     assert sim.wait(60) == 0, sim.tail()
     probe.stop()
