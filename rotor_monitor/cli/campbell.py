@@ -69,7 +69,8 @@ def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[fl
     if orders is None:
         orders = cfg.analysis.critical_speed_orders
     model = RotorModel.from_config(cfg.rotor)
-    return campbell(model.solve, speeds, orders, state_matrix=model.state_matrix), cfg
+    result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=model.iter_solve)
+    return result, cfg
 
 
 # --------------------------------------------------------------------------- JSON

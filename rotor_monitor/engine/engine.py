@@ -315,7 +315,11 @@ class MonitorEngine:
             orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
             speeds = np.linspace(low, high, config.analysis.campbell_points)
             self.campbell = campbell_mod.campbell(
-                self.model.solve, speeds, tuple(orders), state_matrix=self.model.state_matrix
+                self.model.solve,
+                speeds,
+                tuple(orders),
+                state_matrix=self.model.state_matrix,
+                solve_many=self.model.iter_solve,
             )
             self.instability_onset_rad_s = self._onset_near_range(high)
         except RotorMonitorError:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import gc
 import math
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -43,6 +43,8 @@ from rotor_monitor.physics.modal import whirl_of_shapes
 from rotor_monitor.physics.types import Branch, CriticalSpeed, ModalSolution, Mode, Whirl, frozen_array
 
 SolveFn = Callable[[float], ModalSolution]
+#: Many speeds at once: per speed (solution, "") or (None, reason it does not apply), in order.
+SolveManyFn = Callable[[np.ndarray], Iterable[tuple[ModalSolution | None, str]]]
 StateMatrixFn = Callable[[float], np.ndarray]
 
 #: Weight of the frequency-distance penalty against 1 - MAC in the assignment cost.
@@ -195,6 +197,15 @@ def _whirl_majority(whirls: Sequence[Whirl]) -> Whirl:
     return Whirl.DEGENERATE
 
 
+def _frozen_own(a: np.ndarray, dtype: type) -> np.ndarray:
+    """``frozen_array(a, dtype)`` without the copy when ``a`` is a fresh C-contiguous array of that
+    dtype (the per-grid-speed arrays: thousands of them, nobody else holds them)."""
+    if a.dtype == dtype and a.flags.c_contiguous and a.flags.owndata:
+        a.setflags(write=False)
+        return a
+    return frozen_array(a, dtype=dtype)
+
+
 def _relabel(solution: ModalSolution, branch_ids: Sequence[int]) -> ModalSolution:
     """A copy of ``solution`` whose modes carry ``branch_ids``.
 
@@ -278,7 +289,7 @@ class _Tracker:
             for g in np.unique(groups[groups >= 0]).tolist():
                 rows = np.flatnonzero(groups == g)
                 mac[rows] = mac[rows].sum(axis=0)
-        np.clip(mac, 0.0, 1.0, out=mac)
+        np.minimum(np.maximum(mac, 0.0, out=mac), 1.0, out=mac)  # clip to [0, 1], without np.clip's overhead
         # Tie-break: relative distance from the frequency each branch predicts (linear in speed).
         f_pred = np.abs((self.lam[:nb] + self.slope[:nb] * (speed - self.seen[:nb])).imag)
         f_new = np.abs(lam.imag)
@@ -395,6 +406,7 @@ def campbell(
     orders: Sequence[float] = (1.0,),
     *,
     state_matrix: StateMatrixFn | None = None,
+    solve_many: SolveManyFn | None = None,
     max_refine_depth: int = 4,
     root_rtol: float = 1e-12,
 ) -> CampbellResult:
@@ -407,7 +419,11 @@ def campbell(
     makes the root-finding cheaper: at a trial speed only the tracked branch's eigenpair is
     computed, by shifted inverse iteration from the bracket's interpolated eigenpair, and accepted
     only if it converges to the root nearest the prediction with the branch's shape (otherwise a
-    full ``solve`` decides, as without it).
+    full ``solve`` decides, as without it). ``solve_many`` (optional, e.g. ``RotorModel.iter_solve``)
+    solves the grid instead of ``solve``: given the speeds array it returns, in order, per speed
+    ``(solution, "")`` or ``(None, reason)`` where the model does not apply; it must give what
+    ``solve`` gives. It is consumed lazily, so a pipelined solver overlaps with the tracking.
+    ``solve`` still serves the refinement and root-finding speeds.
     """
     speeds = np.asarray(speeds_rad_s, dtype=float).ravel()
     if speeds.size == 0:
@@ -440,11 +456,19 @@ def campbell(
 
     # The grid keeps every solution alive (tens of thousands of small acyclic objects): the cyclic
     # garbage collector would rescan them over and over for nothing, so it pauses for the loop.
+    if solve_many is None:
+        grid: Iterable[tuple[ModalSolution | None, str]] = (_solve_or_skip(solve, s) for s in speeds.tolist())
+    else:
+        grid = solve_many(speeds)
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
-        for speed in speeds.tolist():
-            sol, why = _solve_or_skip(solve, speed)
+        outcomes = iter(grid)
+        for count, speed in enumerate(speeds.tolist()):
+            outcome = next(outcomes, None)
+            if outcome is None:
+                raise ValueError(f"solve_many gave {count} solutions for {speeds.size} speeds")
+            sol, why = outcome
             if sol is None:
                 skipped.append(SkippedSpeed(speed, why))
                 solutions.append(None)
@@ -461,7 +485,12 @@ def campbell(
             # The tracker's shape for each branch (a repeated root's members get their aligned basis).
             grid_shapes.append(np.conj(tracker.shapes[ids]))
             grid_lam.append(lam)
+        if next(outcomes, None) is not None:
+            raise ValueError(f"solve_many gave more solutions than the {speeds.size} speeds")
     finally:
+        close = getattr(grid, "close", None)
+        if close is not None:  # a lazy solver stops its workers
+            close()
         if gc_was_enabled:
             gc.enable()
 
@@ -566,9 +595,9 @@ def campbell(
         instability_onset_rad_s=onset,
         unstable_at_start=unstable_at_start,
         skipped=tuple(skipped),
-        grid_branch_ids=tuple(frozen_array(i, dtype=np.intp) for i in grid_ids),
-        grid_shapes_conj=tuple(frozen_array(s, dtype=complex) for s in grid_shapes),
-        grid_eigenvalues=tuple(frozen_array(v, dtype=complex) for v in grid_lam),
+        grid_branch_ids=tuple(_frozen_own(i, np.intp) for i in grid_ids),
+        grid_shapes_conj=tuple(_frozen_own(s, complex) for s in grid_shapes),
+        grid_eigenvalues=tuple(_frozen_own(v, complex) for v in grid_lam),
     )
 
 
@@ -864,6 +893,7 @@ __all__ = [
     "CampbellResult",
     "SkippedSpeed",
     "SolveFn",
+    "SolveManyFn",
     "StabilityCrossing",
     "amplification_factor",
     "assign_branches",

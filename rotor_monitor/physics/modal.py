@@ -12,11 +12,16 @@ Repeated roots (isotropic support at rest, or any symmetric case where forward a
 coincide) have eigenvectors that are arbitrary combinations of the pair: their sense is decided
 by round-off, so they are labelled DEGENERATE. Straight-line orbits at every significant node
 (anisotropic support without gyroscopic coupling) are labelled PLANAR for the same reason.
+
+Many speeds at once (a Campbell grid): :func:`classify_stack` does the numeric part for a stack
+of eigen-solutions in whole-array operations (a worker thread can run it), :func:`solutions_of_stack`
+builds the ModalSolutions; together (:func:`classify_many`) they give the same bits as classify.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -189,3 +194,186 @@ def modes_from_roots(
     for mode, branch in zip(out, branches):
         mode.__dict__["branch"] = int(branch)
     return out
+
+
+# --------------------------------------------------------------------------- many speeds at once
+
+
+@dataclass(frozen=True)
+class ClassifiedStack:
+    """The numeric part of :func:`classify` for a stack of k eigen-solutions, no per-mode objects.
+
+    ``values`` (k, 2n) and ``vectors`` (k, 2n, 2n) are sorted and normalised as classify leaves
+    them (read-only). The oscillating roots (Im > 0) of all k solutions are concatenated in solution
+    then column order (``pos_*``, ``pos_counts`` per solution), and so are the real roots (``real_*``).
+    ``pos_whirl`` holds codes into ``WHIRL_BY_CODE``.
+    """
+
+    values: np.ndarray
+    vectors: np.ndarray
+    pos_counts: np.ndarray
+    pos_index: np.ndarray
+    pos_values: np.ndarray
+    pos_zeta: np.ndarray
+    pos_logdec: np.ndarray
+    pos_whirl: np.ndarray
+    real_counts: np.ndarray
+    real_index: np.ndarray
+    real_values: np.ndarray
+    real_zeta: np.ndarray
+    real_logdec: np.ndarray
+
+
+#: Whirl by code: fwd + 2 bwd as in whirl_of_shapes, and 4 for a repeated root.
+WHIRL_BY_CODE = (*_WHIRL_CODES, Whirl.DEGENERATE)
+
+
+def classify_stack(eigenvalues: np.ndarray, eigenvectors: np.ndarray, n_dof: int) -> ClassifiedStack:
+    """Sort, normalise and classify k eigen-solutions ((k, 2n) values, (k, 2n, 2n) vectors) at once.
+
+    Whole-stack array operations only (numpy releases the GIL for them, so a worker thread can run
+    this beside Python work). Every operation is the one :func:`classify` does per solution,
+    elementwise or reduced in the same order, so the results are the same bits
+    (test/test_campbell_batch.py compares them with ==).
+    """
+    eigenvalues = np.asarray(eigenvalues, dtype=complex)
+    eigenvectors = np.asarray(eigenvectors, dtype=complex)
+    k, n2 = eigenvalues.shape
+    order = np.lexsort((eigenvalues.real, -eigenvalues.imag, np.abs(eigenvalues.imag)), axis=-1)
+    values = np.take_along_axis(eigenvalues, order, axis=1)
+    # Column-major per matrix, as classify's ``vectors[:, order]`` leaves a single one: the in-place
+    # scaling and later reductions then run the same numpy loops, so the bits agree.
+    vectors = np.take_along_axis(eigenvectors.transpose(0, 2, 1), order[:, :, None], axis=1).transpose(0, 2, 1)
+    _normalise_stack(vectors, n_dof)
+    values.setflags(write=False)
+    vectors.setflags(write=False)
+
+    re, im = values.real, values.imag
+    absval = np.abs(values)
+    zeta = np.divide(-re, absval, out=np.zeros_like(re), where=absval > 0)
+    logdec = np.divide(-2.0 * np.pi * re, np.abs(im), out=np.full_like(re, np.inf), where=im != 0)
+
+    pos = im > 0
+    real = im == 0
+    rows = np.nonzero(pos)[0]
+    pos_values = values[pos]
+    # Shapes of the oscillating roots as rows (m, n_dof); whirl per row as whirl_of_shapes per column.
+    shapes = vectors[:, :n_dof, :].transpose(0, 2, 1)[pos]
+    code = _whirl_codes_rows(shapes)
+    if rows.size > 1:
+        lam = pos_values
+        close = (np.abs(lam[1:] - lam[:-1]) <= DEGENERATE_RTOL * absval[pos][1:]) & (rows[1:] == rows[:-1])
+        if close.any():
+            degenerate = np.zeros(rows.size, dtype=bool)
+            degenerate[1:] |= close
+            degenerate[:-1] |= close
+            code[degenerate] = 4
+    cols = np.broadcast_to(np.arange(n2), (k, n2))
+    return ClassifiedStack(
+        values=values,
+        vectors=vectors,
+        pos_counts=pos.sum(axis=1),
+        pos_index=cols[pos],
+        pos_values=pos_values,
+        pos_zeta=zeta[pos],
+        pos_logdec=logdec[pos],
+        pos_whirl=code,
+        real_counts=real.sum(axis=1),
+        real_index=cols[real],
+        real_values=values[real],
+        real_zeta=zeta[real],
+        real_logdec=logdec[real],
+    )
+
+
+def _normalise_stack(vectors: np.ndarray, n_dof: int) -> None:
+    """:func:`normalise_eigenvectors` on every matrix of a (k, 2n, 2n) stack, in place."""
+    k, _, m = vectors.shape
+    disp = vectors[:, :n_dof]
+    trans = disp.reshape(k, n_dof // 4, 4, m)[:, :, :2, :].reshape(k, 2 * (n_dof // 4), m)
+    mag2 = trans.real**2 + trans.imag**2
+    idx = np.argmax(mag2, axis=1)[:, None, :]
+    ref = np.take_along_axis(trans, idx, axis=1)[:, 0, :]
+    norm = np.linalg.norm(disp, axis=1)
+    denom = np.sqrt(np.take_along_axis(mag2, idx, axis=1)[:, 0, :]) * norm
+    if not np.all(denom > 0):
+        ref = np.where(denom > 0, ref, 1.0)
+        denom = np.where(denom > 0, denom, np.maximum(norm, 1e-300))
+    vectors *= (np.conj(ref) / denom)[:, None, :]
+
+
+def _whirl_codes_rows(shapes: np.ndarray) -> np.ndarray:
+    """Whirl codes (fwd + 2 bwd) of unit-norm displacement shapes given as rows (m, n_dof)."""
+    x, y = shapes[:, 0::4], shapes[:, 1::4]
+    xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
+    amp = xr * xr + xi * xi + yr * yr + yi * yi
+    peak = amp.max(axis=1, initial=-np.inf)[:, None]
+    tilt = peak <= 1e-24
+    if np.any(tilt):
+        x = np.where(tilt, shapes[:, 3::4], x)
+        y = np.where(tilt, -shapes[:, 2::4], y)
+        xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
+        amp = xr * xr + xi * xi + yr * yr + yi * yi
+        peak = amp.max(axis=1, initial=-np.inf)[:, None]
+    cross2 = 2.0 * (xr * yi - xi * yr)
+    significant = amp > (NEGLIGIBLE_AMPLITUDE**2) * peak
+    limit = PLANAR_TOL * amp
+    fwd = np.any(significant & (cross2 < -limit), axis=1)
+    bwd = np.any(significant & (cross2 > limit), axis=1)
+    return fwd + 2 * bwd.astype(np.intp)
+
+
+def solutions_of_stack(
+    stack: ClassifiedStack, speeds_rad_s: Sequence[float], bearings: Sequence[Sequence[BearingCoefficients]]
+) -> list[ModalSolution]:
+    """The k ModalSolutions of a classified stack (what :func:`classify` gives for each)."""
+    modes = list(
+        map(
+            _mode,
+            stack.pos_index.tolist(),
+            stack.pos_values.tolist(),
+            stack.pos_values.imag.tolist(),
+            stack.pos_zeta.tolist(),
+            stack.pos_logdec.tolist(),
+            [WHIRL_BY_CODE[c] for c in stack.pos_whirl.tolist()],
+        )
+    )
+    real = Whirl.REAL
+    overdamped = [
+        _mode(i, v, 0.0, z, d, real)
+        for i, v, z, d in zip(
+            stack.real_index.tolist(),
+            stack.real_values.tolist(),
+            stack.real_zeta.tolist(),
+            stack.real_logdec.tolist(),
+        )
+    ]
+    out = []
+    p = r = 0
+    for j, (speed, n_pos, n_real) in enumerate(
+        zip(speeds_rad_s, stack.pos_counts.tolist(), stack.real_counts.tolist())
+    ):
+        out.append(
+            ModalSolution(
+                float(speed),
+                stack.values[j],
+                stack.vectors[j],
+                tuple(modes[p : p + n_pos]),
+                tuple(overdamped[r : r + n_real]),
+                tuple(bearings[j]),
+            )
+        )
+        p += n_pos
+        r += n_real
+    return out
+
+
+def classify_many(
+    speeds_rad_s: Sequence[float],
+    eigenvalues: np.ndarray,
+    eigenvectors: np.ndarray,
+    n_dof: int,
+    bearings: Sequence[Sequence[BearingCoefficients]],
+) -> list[ModalSolution]:
+    """:func:`classify` of k eigen-solutions ((k, 2n) values, (k, 2n, 2n) vectors), same results."""
+    return solutions_of_stack(classify_stack(eigenvalues, eigenvectors, n_dof), speeds_rad_s, bearings)

@@ -6,7 +6,9 @@ M, G and the shaft stiffness K are assembled once (read-only). Per speed only th
     A = [[0, I], [-M^-1 K, -M^-1 (C + Omega G)]]
 
 is built from precomputed M^-1 K_shaft and M^-1 G plus the bearing blocks through the
-corresponding columns of M^-1, with no Python loop over DoFs.
+corresponding columns of M^-1, with no Python loop over DoFs. Many speeds (a Campbell grid) go
+through :meth:`RotorModel.iter_solve`: stacked eigen-solutions in worker threads, same bits as
+:meth:`RotorModel.solve` speed by speed.
 
 Static bearing loads come from the finite-element statics: gravity along -y (consistent load
 vector of the shaft, disc weights), supports pinned in x and y at the bearing nodes, reactions
@@ -16,18 +18,29 @@ included). The load reported is the force of the journal on the bearing, so grav
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Protocol
 
 import numpy as np
 import scipy.linalg
 
-from rotor_monitor.errors import ConfigError
+from rotor_monitor.errors import ConfigError, ModelNotApplicable
 from rotor_monitor.physics.elements import DiscElement, ShaftElement
-from rotor_monitor.physics.modal import classify
+from rotor_monitor.physics.modal import ClassifiedStack, classify, classify_stack, solutions_of_stack
 from rotor_monitor.physics.types import BearingCoefficients, ModalSolution
 
 DOF_PER_NODE = 4
+#: Worker threads of :meth:`RotorModel.iter_solve` (stacked eig releases the GIL; 1 = serial).
+DEFAULT_THREADS = 2
+#: State matrices per stacked eig call in :meth:`RotorModel.iter_solve`.
+DEFAULT_CHUNK = 25
+
+#: What :meth:`RotorModel.iter_solve` gives per speed: (solution, "") or (None, why it was skipped).
+SolveOutcome = tuple[ModalSolution | None, str]
+#: One speed of a stack in iter_solve: (speed, bearing coefficients), or why it is skipped.
+_Item = tuple[float, tuple[BearingCoefficients, ...]] | str
 
 
 class Bearing(Protocol):
@@ -273,10 +286,20 @@ class RotorModel:
         C[np.ix_(d, d)] += cb
         return self._M, C, self._G, K
 
-    def _state(self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients]) -> np.ndarray:
+    def _state(
+        self, speed_rad_s: float, coefficients: Sequence[BearingCoefficients], out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """State matrix, written into ``out`` (a C-contiguous (2n, 2n) float array) when given.
+
+        :meth:`solve` and :meth:`iter_solve` both build it here, so the two give the same bits.
+        """
         n = self._n
         w = self._bearing_rows(coefficients)
-        a = self._state_base.copy()
+        if out is None:
+            a = self._state_base.copy()
+        else:
+            a = out
+            a[...] = self._state_base
         lower = a[n:]
         np.multiply(self._m_inv_g, -float(speed_rad_s), out=lower[:, n:])
         if w.size:
@@ -298,6 +321,94 @@ class RotorModel:
         values, vectors = np.linalg.eig(a)
         return classify(float(speed_rad_s), values, vectors, self._n, coefficients)
 
+    def iter_solve(
+        self, speeds_rad_s: Sequence[float] | np.ndarray, *, threads: int = DEFAULT_THREADS, chunk: int = DEFAULT_CHUNK
+    ) -> Iterator[SolveOutcome]:
+        """``(solve(speed), "")`` for each speed in order, or ``(None, reason)`` where a bearing model
+        does not apply (ModelNotApplicable); the same bits as :meth:`solve`, faster for many speeds.
+
+        The state matrices are eigen-solved in stacks of ``chunk`` by numpy's gufunc, which
+        releases the GIL: with ``threads`` >= 2 that many worker threads solve the stacks ahead
+        while the caller's thread builds the next stacks (bearings) and classifies and consumes the
+        solutions, so Python work and LAPACK overlap. ``threads=1`` is the serial path (no thread).
+        A stacked ``np.linalg.eig`` returns, per matrix, the same bits as the single call (LAPACK
+        dgeev per matrix; checked in test/test_campbell_batch.py). Lazy: solutions are computed as
+        the iterator is consumed, at most ``2 * threads`` stacks ahead; closing it cancels the rest.
+        """
+        if threads < 1:
+            raise ValueError(f"threads must be >= 1, got {threads}")
+        if chunk < 1:
+            raise ValueError(f"chunk must be >= 1, got {chunk}")
+        speeds = [float(s) for s in np.asarray(speeds_rad_s, dtype=float).ravel().tolist()]
+        return self._iter_solve(speeds, threads, chunk)
+
+    def _iter_solve(self, speeds: list[float], threads: int, chunk: int) -> Iterator[SolveOutcome]:
+        n2 = 2 * self._n
+
+        def build(start: int) -> tuple[list[_Item], np.ndarray]:
+            """Per speed of speeds[start:start + chunk] its (speed, bearings) or the reason it is
+            skipped, and the stacked state matrices of the solvable ones."""
+            items: list[_Item] = []
+            for speed in speeds[start : start + chunk]:
+                try:
+                    items.append((speed, self.bearing_coefficients(speed)))
+                except ModelNotApplicable as exc:
+                    items.append(str(exc) or type(exc).__name__)
+            solvable = [item for item in items if not isinstance(item, str)]
+            stack = np.empty((len(solvable), n2, n2))
+            for j, (speed, coeffs) in enumerate(solvable):
+                self._state(speed, coeffs, out=stack[j])
+            return items, stack
+
+        def eig(stack: np.ndarray) -> ClassifiedStack:
+            """Stacked eigen-solution and the numeric part of the classification (GIL mostly free)."""
+            if stack.shape[0] == 0:
+                values, vectors = np.zeros((0, n2), dtype=complex), np.zeros((0, n2, n2), dtype=complex)
+            else:
+                values, vectors = np.linalg.eig(stack)
+            return classify_stack(values, vectors, self._n)
+
+        def emit(items: list[_Item], classified: ClassifiedStack) -> Iterator[SolveOutcome]:
+            solvable = [item for item in items if not isinstance(item, str)]
+            solved = iter(solutions_of_stack(classified, [i[0] for i in solvable], [i[1] for i in solvable]))
+            for item in items:
+                yield (None, item) if isinstance(item, str) else (next(solved), "")
+
+        starts = range(0, len(speeds), chunk)
+        if threads == 1:
+            for start in starts:
+                items, stack = build(start)
+                yield from emit(items, eig(stack))
+            return
+        pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="rotor-eig")
+        pending: deque[tuple[list[_Item], Future[ClassifiedStack]]] = deque()
+        todo = iter(starts)
+
+        def submit() -> None:
+            start = next(todo, None)
+            if start is not None:
+                items, stack = build(start)
+                pending.append((items, pool.submit(eig, stack)))
+
+        try:
+            for _ in range(2 * threads):
+                submit()
+            while pending:
+                items, future = pending.popleft()
+                classified = future.result()
+                submit()  # keep the workers busy while this stack is turned into solutions and consumed
+                yield from emit(items, classified)
+        finally:
+            for _, future in pending:
+                future.cancel()
+            pool.shutdown(wait=True)
+
+    def solve_many(
+        self, speeds_rad_s: Sequence[float] | np.ndarray, *, threads: int = DEFAULT_THREADS, chunk: int = DEFAULT_CHUNK
+    ) -> list[SolveOutcome]:
+        """All of :meth:`iter_solve` as a list: ``(solution, "")`` or ``(None, reason)`` per speed."""
+        return list(self.iter_solve(speeds_rad_s, threads=threads, chunk=chunk))
+
 
 def eigenvalues_quadratic(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Eigenvalues of (lambda^2 M + lambda C + K) q = 0 from the generalized linear pencil.
@@ -312,4 +423,13 @@ def eigenvalues_quadratic(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.nda
     return scipy.linalg.eigvals(a, b)
 
 
-__all__ = ["DOF_PER_NODE", "Bearing", "RotorModel", "eigenvalues_quadratic", "static_support_reactions_n"]
+__all__ = [
+    "DEFAULT_CHUNK",
+    "DEFAULT_THREADS",
+    "DOF_PER_NODE",
+    "Bearing",
+    "RotorModel",
+    "SolveOutcome",
+    "eigenvalues_quadratic",
+    "static_support_reactions_n",
+]
