@@ -82,18 +82,19 @@ def listener(out_path: str, seconds: float) -> int:
     return 0
 
 
-def engine_baseline(samples: int = 400) -> float:
-    """ms per MonitorEngine.process over a run-up through the first critical (same machine, now)."""
+def engine_baseline(samples: int = 6000) -> float:
+    """ms per MonitorEngine.process on a 1 kHz-like stream: 100 -> 220 rad/s with 0.2 rad/s noise."""
     import numpy as np
 
     from rotor_monitor.config import default_config_path, load_config
     from rotor_monitor.engine.engine import MonitorEngine
 
     engine = MonitorEngine(load_config(default_config_path()))
-    speeds = np.linspace(100.0, 220.0, samples)
+    rng = np.random.default_rng(1)
+    speeds = (np.linspace(100.0, 220.0, samples) + rng.normal(0.0, 0.2, samples)).tolist()
     start = time.perf_counter()
     for k, speed in enumerate(speeds):
-        engine.process(k * 1_000_000, float(speed))
+        engine.process(1 + k * 1_000_000, speed)
     return (time.perf_counter() - start) / samples * 1e3
 
 
