@@ -36,20 +36,28 @@ def main(argv: list[str] | None = None) -> int:
     stamps = np.arange(n, dtype=np.int64) * 1_000_000
     engine_t = np.empty(n)
     eig_t = np.empty(n)
+    eigvals_t = np.empty(n)
     for i in range(n):
         a = engine.model.state_matrix(float(speeds[i]))
         t1 = time.perf_counter()
         scipy.linalg.eig(a)
         t2 = time.perf_counter()
-        engine.process(int(stamps[i]), float(speeds[i]))
+        np.linalg.eigvals(a)
         t3 = time.perf_counter()
+        engine.process(int(stamps[i]), float(speeds[i]))
+        t4 = time.perf_counter()
         eig_t[i] = t2 - t1
-        engine_t[i] = t3 - t2
+        eigvals_t[i] = t3 - t2
+        engine_t[i] = t4 - t3
     print(f"engine start-up (Campbell {config.analysis.campbell_points} speeds + criticals): {startup * 1e3:.1f} ms")
     print(f"engine.process, {n} samples : {summary_us(engine_t)}")
     print(f"bare scipy.linalg.eig 48x48 : {summary_us(eig_t)}")
+    print(f"bare numpy eigvals 48x48    : {summary_us(eigvals_t)}  (eigenvalues only: the floor of a sample)")
     print(f"ratio (median engine / median eig): {np.median(engine_t) / np.median(eig_t):.2f}")
     print(f"ratio (p99 engine / p99 eig)      : {np.percentile(engine_t, 99) / np.percentile(eig_t, 99):.2f}")
+    print(f"ratio (median engine / median eigvals): {np.median(engine_t) / np.median(eigvals_t):.2f}")
+    mean = float(np.mean(engine_t))
+    print(f"mean engine {mean * 1e6:.1f} us per sample = {1 / mean:,.0f} samples/s on one core")
     return 0
 
 

@@ -1,11 +1,15 @@
 """Replay throughput: speed samples per second from an MCAP bag through the engine to an output bag.
 
-Beside it, in the same run: the engine's own per-sample cost (the same samples fed straight to a
-fresh MonitorEngine) and the bare read+decode rate of the bag (the floor of any replay). Engines
-are built before timing (the start-up Campbell diagram is not part of the per-sample cost).
-Aim (issue text): at least 2,000 samples/s on one core.
+The bag is a realistic node session: 10,000 speed samples at 1 kHz (10 s) running up through the
+1x critical, with the RotorState (and Alert, Campbell) messages the node records beside them.
+Beside the replay, in the same run: the engine's own per-sample cost (the same samples fed straight
+to a fresh MonitorEngine), the bare read+decode rate of the bag (the floor of any replay) and the
+replay with the engine's answers cached (the replay's own cost: read, encode, write), split into a
+fixed cost per replay and a cost per sample. Engines are built before timing (the start-up
+Campbell diagram is not part of the per-sample cost). Aim (issue text): at least 2,000 samples/s
+on one core.
 
-    .venv/bin/python bench/bench_replay.py [--samples 2000] [--repeat 3]
+    .venv/bin/python bench/bench_replay.py [--samples 10000] [--rate-hz 1000] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -61,16 +65,19 @@ def _write_cost_us(work: Path, calls: int = 20000) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--samples", type=int, default=2000, help="speed samples in the bag (100 Hz)")
+    parser.add_argument("--samples", type=int, default=10_000, help="speed samples in the bag")
+    parser.add_argument("--rate-hz", type=float, default=1000.0, help="speed sample rate of the bag")
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
     config_path = default_config_path()
     config = load_config(config_path)
     work = Path(tempfile.mkdtemp(prefix="bench_replay_"))
     try:
-        duration_s = (args.samples - 1) / 100.0
+        duration_s = (args.samples - 1) / args.rate_hz
         profile = ((0.0, 0.0), (0.8 * duration_s, 180.0), (duration_s, 180.0))  # a run-up through 1x critical
-        bag = record_synthetic_session(work, config_path=config_path, profile=profile, name="bench")
+        bag = record_synthetic_session(
+            work, config_path=config_path, profile=profile, rate_hz=args.rate_hz, name="bench"
+        )
 
         # Floor: read and decode the speed samples only.
         reader = open_reader(bag)
@@ -126,17 +133,22 @@ def main(argv: list[str] | None = None) -> int:
         n = len(samples)
         med_replay = float(np.median(replay_rates))
         med_engine = float(np.median(engine_us))
-        print(f"bag: {n} speed samples (std_msgs/Float64, 100 Hz run-up through the 1x critical), MCAP zstd")
+        print(
+            f"bag: {n} speed samples (std_msgs/Float64, {args.rate_hz:g} Hz run-up through the 1x critical, "
+            f"{duration_s:.1f} s) + the node's RotorState/Alert/Campbell, MCAP zstd"
+        )
         print(f"replay to output bag  : {med_replay:8.0f} samples/s  ({np.median(replay_us):7.1f} us/sample)")
         print(f"engine alone          : {1e6 / med_engine:8.0f} samples/s  ({med_engine:7.1f} us/sample)")
         print(f"read + decode only    : {np.median(read_rates):8.0f} samples/s")
         print(
             f"replay without engine : {1e6 / np.median(overhead_us):8.0f} samples/s  "
-            f"({np.median(overhead_us):7.1f} us/sample: read, convert, serialize, write; engine answers cached)"
+            f"({np.median(overhead_us):7.1f} us/sample: read, decode, CDR-encode, write; engine answers cached)"
         )
         marginal = np.median(overhead_us) - np.median(fixed_s) / n * 1e6
         print(f"  of which fixed per replay: {np.median(fixed_s) * 1e3:.0f} ms; per sample: {marginal:.1f} us")
         print(f"ratio replay time / engine time: {np.median(replay_us) / med_engine:.2f}")
+        paired = np.median(np.array(replay_us) - np.array(engine_us))
+        print(f"replay - engine alone, paired per run: {paired:.1f} us/sample (all the replay adds, fixed cost too)")
         print(f"SessionRecorder.write() call (the node's hot path): {_write_cost_us(work):.2f} us median per call")
         verdict = "meets" if med_replay >= 2000 else "below"
         print(f"aim 2,000 samples/s: {verdict} (medians of {args.repeat} runs, one core)")

@@ -86,6 +86,34 @@ def test_replay_with_recorded_config_reproduces_states_and_alerts(session, tmp_p
     assert read_session_info(out).config_text == CONFIG.read_text()
 
 
+def _raw_messages(bag: Path) -> dict[str, list[tuple[int, int, bytes]]]:
+    """Per topic, (log time, publish time, CDR) of every message, straight from the MCAP files."""
+    out: dict[str, list[tuple[int, int, bytes]]] = {}
+    for path in sorted(bag.glob("*.mcap")):
+        with open(path, "rb") as handle:
+            for _, channel, message in make_reader(handle).iter_messages(log_time_order=False):
+                out.setdefault(channel.topic, []).append((message.log_time, message.publish_time, message.data))
+    return out
+
+
+def test_replay_output_is_byte_identical_and_named_as_asked(session, tmp_path):
+    """Recorder and replay both encode with rotor_monitor.ros.state_cdr (zero padding): same bytes."""
+    out = tmp_path / "byte_check"
+    replay(session, output=out)
+    recorded, replayed = _raw_messages(session), _raw_messages(out)
+    assert [(m[1], m[2]) for m in replayed["/speed"]] == [(m[1], m[2]) for m in recorded["/speed"]]  # as recorded
+    for topic in ("/rotor_monitor/state", "/rotor_monitor/alerts"):
+        assert len(replayed[topic]) == len(recorded[topic]) > 0
+        assert [m[2] for m in replayed[topic]] == [m[2] for m in recorded[topic]], topic
+    # The bag is made under its final name: files, metadata and session record all say "byte_check".
+    meta = read_metadata(out)
+    assert meta["relative_file_paths"] == ["byte_check_0.mcap"] and (out / "byte_check_0.mcap").is_file()
+    assert meta["custom_data"]["rotor_monitor.session"] == "byte_check"
+    assert read_session_info(out).session == "byte_check"
+    assert meta["message_count"] == sum(len(v) for v in replayed.values())
+    assert [p.name for p in tmp_path.iterdir()] == ["byte_check"]  # no partial directory left
+
+
 def test_what_if_with_worn_clearance(session, tmp_path):
     worn = tmp_path / "worn.yaml"
     worn.write_text(CONFIG.read_text().replace("radial_clearance_m: 25.0e-6", "radial_clearance_m: 40.0e-6"))

@@ -9,7 +9,6 @@ same samples with the same config give bit-identical states.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections import deque
 from dataclasses import dataclass, replace
@@ -176,6 +175,19 @@ class _LabelledRoots:
         self.previous = previous
         self.forward = np.fromiter((w is Whirl.FORWARD for w in whirls), dtype=bool, count=len(whirls))
 
+    def moved(self, speed: float, roots: np.ndarray) -> _LabelledRoots:
+        """The same labels (and forward mask) with the roots found at ``speed``; this one is the previous."""
+        new = object.__new__(_LabelledRoots)
+        new.anchor_speed_rad_s = self.anchor_speed_rad_s
+        new.speed_rad_s = speed
+        new.whirls = self.whirls
+        new.branches = self.branches
+        new.forward = self.forward
+        new.roots = roots
+        new.real_roots = self.real_roots
+        new.previous = (self.speed_rad_s, self.roots)
+        return new
+
     def predicted(self, speed: float) -> np.ndarray:
         if self.previous is None or self.previous[0] == self.speed_rad_s:
             return self.roots
@@ -191,10 +203,10 @@ def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) 
     less than half as far as its runner-up. Then this nearest-root matching is also the optimal
     assignment (each root sits at its row minimum), so no assignment solver is needed.
     """
-    im = eigenvalues.imag
-    pos = np.flatnonzero(im > 0)
+    pos = np.flatnonzero(eigenvalues.imag > 0)
     m = pos.size
-    if m != ref.roots.size or np.count_nonzero(im == 0) != ref.real_roots:
+    # A real matrix's roots come in exact conjugate pairs (LAPACK returns them so): the rest are real.
+    if m != ref.roots.size or eigenvalues.size - 2 * m != ref.real_roots:
         return None
     if m == 0:
         empty = np.zeros(0, dtype=np.intp)
@@ -212,16 +224,13 @@ def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) 
         return None
     if m > 1:
         cost[rows, best] = np.inf
-        if np.any(matched > 0.5 * cost.min(axis=1)):
+        if (matched > 0.5 * cost.min(axis=1)).any():
             return None
     ordered = np.empty_like(lam)
     ordered[best] = lam
     indices = np.empty(m, dtype=np.intp)
     indices[best] = pos
-    follow = copy.copy(ref)  # same labels (and their forward mask), new roots
-    follow.speed_rad_s = speed
-    follow.roots = ordered
-    follow.previous = (ref.speed_rad_s, ref.roots)
+    follow = ref.moved(speed, ordered)
     return _Roots(indices, ordered, ref.whirls, ref.branches, ref.forward), follow
 
 

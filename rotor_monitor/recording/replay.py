@@ -22,10 +22,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import yaml
+
 from rotor_monitor import __version__
 from rotor_monitor.config import Config, load_config, parse_config_text
 from rotor_monitor.errors import RotorMonitorError
-from rotor_monitor.recording.bagmeta import read_metadata
+from rotor_monitor.recording.bagmeta import METADATA_FILE, read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
 from rotor_monitor.recording.session import (
@@ -52,6 +54,10 @@ LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
 SUMMARY_FILE = "replay_summary.txt"
 DISCOVERY_WAIT_S = 2.0  # --publish: wait this long at most for a first subscriber of the state topic
 WAIT_SUBSCRIBERS_TIMEOUT_S = 30.0  # --publish --wait-subscribers N: give up after this
+OUTPUT_FLUSH_INTERVAL_S = 3600.0  # the output bag's chunk flush / metadata.yaml rewrite interval (see _run)
+
+
+_HAS_LIBYAML = hasattr(yaml, "CSafeLoader")
 
 
 class ReplayError(RotorMonitorError):
@@ -154,11 +160,45 @@ class ReplaySummary:
 # ---------------------------------------------------------------------------------------- input
 
 
+def bag_metadata(bag: Path) -> dict:
+    """metadata.yaml's mapping of a bag directory ({} when absent, unreadable, or not a directory).
+
+    As bagmeta.read_metadata, parsed with libyaml's loader when PyYAML has it (the same mapping, in
+    a tenth of the time): the replay reads it once and hands it to the helpers below.
+    """
+    bag = Path(bag)
+    if not bag.is_dir():
+        return {}
+    if not _HAS_LIBYAML:
+        return read_metadata(bag) or {}
+    try:
+        data = yaml.load((bag / METADATA_FILE).read_text(encoding="utf-8"), Loader=yaml.CSafeLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
+        return {}
+    info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
+    return info if isinstance(info, dict) else {}
+
+
+def _custom_data(bag: Path, metadata: dict | None) -> dict:
+    meta = bag_metadata(bag) if metadata is None else metadata
+    custom = meta.get("custom_data")
+    return custom if isinstance(custom, dict) else {}
+
+
 def choose_speed_input(
-    bag: Path, reader: object, *, topic: str | None, unit: str | None, joint_name: str | None
+    bag: Path,
+    reader: object,
+    *,
+    topic: str | None,
+    unit: str | None,
+    joint_name: str | None,
+    metadata: dict | None = None,
 ) -> SpeedInput:
-    """The speed topic, its unit and joint: from the arguments, else from the session's metadata."""
-    custom = (read_metadata(bag) or {}).get("custom_data") or {} if Path(bag).is_dir() else {}
+    """The speed topic, its unit and joint: from the arguments, else from the session's metadata.
+
+    ``metadata``: the bag's metadata mapping if already read (bag_metadata), else it is read here.
+    """
+    custom = _custom_data(Path(bag), metadata)
     connections = list(reader.connections)  # type: ignore[attr-defined]
     candidates = [c for c in connections if c.msgtype in SPEED_TYPES]
     wanted = topic or custom.get(SPEED_TOPIC_KEY)
@@ -196,30 +236,38 @@ def choose_speed_input(
     return SpeedInput(chosen[0].topic, msgtype, unit, joint, sum(c.msgcount for c in chosen), qos)
 
 
-def _is_mcap_bag(bag: Path) -> bool:
-    meta = read_metadata(bag) if bag.is_dir() else None
-    return bool(meta) and meta.get("storage_identifier") == "mcap"
+def _is_mcap_bag(bag: Path, metadata: dict | None = None) -> bool:
+    meta = bag_metadata(bag) if metadata is None else metadata
+    return meta.get("storage_identifier") == "mcap"
 
 
-def iter_raw_samples(bag: Path, reader: object, speed: SpeedInput) -> Iterator[RawSample]:
+def iter_raw_samples(bag: Path, reader: object, speed: SpeedInput, metadata: dict | None = None) -> Iterator[RawSample]:
     """Speed messages in recorded order. MCAP: straight from the files (keeps the publish time)."""
-    if _is_mcap_bag(bag):
+    for data, log_time_ns, publish_time_ns in _raw_samples(bag, reader, speed, metadata):
+        yield RawSample(data, log_time_ns, publish_time_ns)
+
+
+def _raw_samples(
+    bag: Path, reader: object, speed: SpeedInput, metadata: dict | None
+) -> Iterator[tuple[bytes, int, int]]:
+    """iter_raw_samples as plain (data, log time, publish time) tuples: the replay's hot loop."""
+    if _is_mcap_bag(bag, metadata):
         from mcap.reader import make_reader
 
         for path in bag_files(bag):
             with open(path, "rb") as handle:
                 mreader = make_reader(handle)
                 for _, _, message in mreader.iter_messages(topics=[speed.topic], log_time_order=False):
-                    yield RawSample(bytes(message.data), message.log_time, message.publish_time)
+                    yield bytes(message.data), message.log_time, message.publish_time
         return
     conns = [c for c in reader.connections if c.topic == speed.topic]  # type: ignore[attr-defined]
     for _, timestamp, raw in reader.messages(connections=conns):  # type: ignore[attr-defined]
-        yield RawSample(bytes(raw), timestamp, timestamp)
+        yield bytes(raw), timestamp, timestamp
 
 
-def recorded_frame_id(bag: Path, reader: object) -> str:
+def recorded_frame_id(bag: Path, reader: object, metadata: dict | None = None) -> str:
     """The frame_id the node used (from metadata, else the first recorded RotorState)."""
-    custom = (read_metadata(bag) or {}).get("custom_data") or {} if bag.is_dir() else {}
+    custom = _custom_data(Path(bag), metadata)
     if FRAME_ID_KEY in custom:
         return str(custom[FRAME_ID_KEY])
     conns = [c for c in reader.connections if c.msgtype == ROTOR_STATE]  # type: ignore[attr-defined]
@@ -383,8 +431,11 @@ def replay(
     reader = open_reader(bag)  # first: a damaged bag is reported as such
     try:
         config, config_text, source, recorded_sha = _load_config(bag, config_path)
-        speed = choose_speed_input(bag, reader, topic=speed_topic, unit=speed_unit, joint_name=joint_name)
-        frame_id = recorded_frame_id(bag, reader)
+        metadata = bag_metadata(bag)
+        speed = choose_speed_input(
+            bag, reader, topic=speed_topic, unit=speed_unit, joint_name=joint_name, metadata=metadata
+        )
+        frame_id = recorded_frame_id(bag, reader, metadata)
         topics = output_topics(reader)
         summary = ReplaySummary(
             bag=bag,
@@ -397,7 +448,7 @@ def replay(
         _run(
             bag=bag, reader=reader, config=config, config_text=config_text, summary=summary, frame_id=frame_id,
             topics=topics, output=output, overwrite=overwrite, rate=rate, publish=publish, ros_args=ros_args or [],
-            wait_subscribers=wait_subscribers,
+            wait_subscribers=wait_subscribers, metadata=metadata,
             progress_enabled=progress, engine_factory=engine_factory,
         )  # fmt: skip
     finally:
@@ -422,6 +473,7 @@ def _run(
     ros_args: list[str],
     progress_enabled: bool | None,
     engine_factory: Callable[[Config], object] | None,
+    metadata: dict | None = None,
 ) -> None:
     from rclpy.serialization import serialize_message
 
@@ -430,6 +482,7 @@ def _run(
     from rotor_monitor.recording.bagmeta import qos_profile_yaml
     from rotor_monitor.ros import convert, qos
     from rotor_monitor.ros.speed_input import DecodeError, SpeedDecoder
+    from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
     wall_start = time.monotonic()
     speed = summary.speed
@@ -448,11 +501,11 @@ def _run(
 
     def emit_alert(alert: object, overall_level: int) -> None:
         label = order_label(alert.critical.order) if alert.critical is not None else ""
-        amsg = convert.alert_msg(alert, overall_level, label, frame_id)
+        cdr = alert_cdr(alert, overall_level, label, frame_id)  # = serialize_message(convert.alert_msg(...))
         if recorder is not None:
-            recorder.write(topics["alerts"], alert.stamp_ns, serialize_message(amsg))
+            recorder.write(topics["alerts"], alert.stamp_ns, cdr)
         if publisher is not None:
-            publisher.publish("alerts", amsg)
+            publisher.publish("alerts", cdr)
         t_s = (alert.stamp_ns - summary.start_ns) / 1e9
         summary.alerts.append((t_s, alert.code, LEVEL_NAMES[int(alert.level)], bool(alert.active), alert.message))
 
@@ -466,16 +519,20 @@ def _run(
     stale_timeout_ns = int(config.monitor.stale_timeout_s * 1e9)
     last_stamp: int | None = None
     recorder: SessionRecorder | None = None
-    tmp_dir: Path | None = None
+    tmp_dir: Path | None = None  # the partial output's parent: .NAME.partial-PID/NAME/ becomes NAME/ at the end
     if output is not None:
         tmp_dir = output.with_name(f".{output.name}.partial-{os.getpid()}")
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir)
+        # Recorded under its final name (files NAME_0.mcap, session NAME), so finishing is one rename.
+        # No crash-safety flushes: a partial output is discarded anyway; full chunks, one metadata.yaml.
         recorder = SessionRecorder(
-            tmp_dir.parent,
-            name=tmp_dir.name,
+            tmp_dir,
+            name=output.name,
             config_text=config_text,
             software_version=__version__,
+            flush_interval_s=OUTPUT_FLUSH_INTERVAL_S,
+            metadata_interval_s=OUTPUT_FLUSH_INTERVAL_S,
             custom_data={
                 "rotor_monitor.replay_of": str(bag),
                 "rotor_monitor.replay_config": summary.config_source,
@@ -499,28 +556,32 @@ def _run(
     last_state: MonitorState | None = None
     pace_origin: tuple[float, int] | None = None
     n = 0
+    decode = decoder.decode
+    process = engine.process
+    write = recorder.write if recorder is not None else None
+    speed_topic, state_topic = speed.topic, topics["state"]
+    show_progress = progress.enabled
     try:
         try:
-            samples = iter_raw_samples(bag, reader, speed)
-            for raw in samples:
+            for data, log_time_ns, publish_time_ns in _raw_samples(bag, reader, speed, metadata):
                 n += 1
-                sample = decoder.decode(raw.data)
+                sample = decode(data)
                 if isinstance(sample, DecodeError):
                     summary.decode_errors[sample.kind] = summary.decode_errors.get(sample.kind, 0) + 1
                     continue
-                stamp = sample.stamp_ns or raw.publish_time_ns or raw.log_time_ns
+                stamp = sample.stamp_ns or publish_time_ns or log_time_ns
                 if rate is not None:
                     if pace_origin is None:
-                        pace_origin = (time.monotonic(), raw.log_time_ns)
-                    delay = pace_origin[0] + (raw.log_time_ns - pace_origin[1]) / 1e9 / rate - time.monotonic()
+                        pace_origin = (time.monotonic(), log_time_ns)
+                    delay = pace_origin[0] + (log_time_ns - pace_origin[1]) / 1e9 / rate - time.monotonic()
                     if delay > 0:
                         time.sleep(delay)
                     if publisher is not None and not publisher.ok():
                         break
-                if recorder is not None:
-                    recorder.write(speed.topic, raw.log_time_ns, raw.data, publish_time_ns=raw.publish_time_ns)
+                if write is not None:
+                    write(speed_topic, log_time_ns, data, publish_time_ns)
                 if publisher is not None:
-                    publisher.publish("speed", raw.data)
+                    publisher.publish("speed", data)
                 if not campbell_done:
                     campbell_done = True
                     msg = _campbell(engine, config, summary.config_sha256, stamp, frame_id=frame_id, convert=convert)
@@ -530,21 +591,24 @@ def _run(
                         publisher.publish("campbell", msg)
                 if last_stamp is not None and stamp - last_stamp > stale_timeout_ns:
                     stale_check(stamp - 1)  # the node's timer fires during such a gap, before the sample
-                result = engine.process(stamp, sample.speed_rad_s)
+                result = process(stamp, sample.speed_rad_s)
                 if not isinstance(result, MonitorState):
                     summary.rejected[result.kind] = summary.rejected.get(result.kind, 0) + 1
                     continue
                 _account(summary, last_state, result, watched)
                 last_state = result
-                msg = convert.rotor_state_msg(result, frame_id)
-                if recorder is not None:
-                    recorder.write(topics["state"], result.stamp_ns, serialize_message(msg))
+                # Same bytes as serialize_message(convert.rotor_state_msg(result, frame_id)), ~10x faster.
+                cdr = rotor_state_cdr(result, frame_id)
+                if write is not None:
+                    write(state_topic, result.stamp_ns, cdr)
                 if publisher is not None:
-                    publisher.publish("state", msg)
-                for alert in result.events:
-                    emit_alert(alert, int(result.level))
+                    publisher.publish("state", cdr)
+                if result.events:
+                    for alert in result.events:
+                        emit_alert(alert, int(result.level))
                 last_stamp = result.stamp_ns
-                progress.update(n)
+                if show_progress:
+                    progress.update(n)
             # The node's stale timer: an input that fell silent before the recording ended.
             end_ns = int(getattr(reader, "end_time", 0)) - 1
             if last_stamp is not None and end_ns - last_stamp > stale_timeout_ns:
@@ -565,12 +629,13 @@ def _run(
             if not status.ok:
                 raise ReplayError(f"writing the output failed: {status.message}")
             assert output is not None and tmp_dir is not None
-            (tmp_dir / SUMMARY_FILE).write_text(summary.text() + "\n", encoding="utf-8")
+            (status.path / SUMMARY_FILE).write_text(summary.text() + "\n", encoding="utf-8")
             if os.path.lexists(output):
                 if not overwrite:
                     raise ReplayError(f"{output} appeared meanwhile: refusing to overwrite it")
                 shutil.rmtree(output) if output.is_dir() else output.unlink()
-            _rename_bag(tmp_dir, output)
+            os.replace(status.path, output)
+            tmp_dir.rmdir()
             tmp_dir = None
     finally:
         if recorder is not None:
@@ -580,28 +645,6 @@ def _run(
         if publisher is not None:
             publisher.close()
         summary.wall_s = time.monotonic() - wall_start
-
-
-def _rename_bag(tmp_dir: Path, output: Path) -> None:
-    """Move the finished bag into place, naming its files after the output directory."""
-    import yaml
-
-    from rotor_monitor.recording.bagmeta import METADATA_FILE, write_metadata
-
-    meta_path = tmp_dir / METADATA_FILE
-    data = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
-    info = data["rosbag2_bagfile_information"]
-    renames = {}
-    for i, old in enumerate(info["relative_file_paths"]):
-        new = f"{output.name}_{i}.mcap"
-        (tmp_dir / old).rename(tmp_dir / new)
-        renames[old] = new
-    info["relative_file_paths"] = [renames[p] for p in info["relative_file_paths"]]
-    for f in info["files"]:
-        f["path"] = renames[f["path"]]
-    write_metadata(tmp_dir, yaml.safe_dump(data, sort_keys=False, default_flow_style=False))
-    output.parent.mkdir(parents=True, exist_ok=True)
-    os.replace(tmp_dir, output)
 
 
 def _campbell(engine: object, config: Config, sha: str, stamp_ns: int, *, frame_id: str, convert: object) -> object:

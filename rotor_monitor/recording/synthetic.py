@@ -1,8 +1,9 @@
 """A session bag made without ROS transport: a speed profile through the engine, recorded as the node does.
 
-For tests, benchmarks and sample data when no live node runs: the same converter
-(rotor_monitor.ros.convert), the same serializer (rclpy), the same recorder and topic names as
-the node, speed stamped by its (simulated) source time and kept as the MCAP publish time.
+For tests, benchmarks and sample data when no live node runs: the same CDR as the node
+(rotor_monitor.ros.state_cdr: the bytes of rclpy's serialize_message of rotor_monitor.ros.convert's
+messages), the same recorder and topic names as the node, speed stamped by its (simulated) source
+time and kept as the MCAP publish time.
 """
 
 from __future__ import annotations
@@ -52,12 +53,12 @@ def record_synthetic_session(
 ) -> Path:
     """Record a node-like session of ``profile``; returns the bag directory."""
     from rclpy.serialization import serialize_message
-    from std_msgs.msg import Float64
 
     from rotor_monitor.engine.engine import MonitorEngine
     from rotor_monitor.engine.state import MonitorState
     from rotor_monitor.recording.replay import ALERT, CAMPBELL, DEFAULT_TOPICS, ROTOR_STATE, _campbell
     from rotor_monitor.ros import convert, qos
+    from rotor_monitor.ros.state_cdr import alert_cdr, float64_cdr, rotor_state_cdr
 
     config: Config = load_config(config_path)
     text = config.source_text or Path(config_path).read_text(encoding="utf-8")
@@ -89,18 +90,20 @@ def record_synthetic_session(
     t, speeds = profile_speeds(profile, rate_hz)
     if noise_rad_s > 0:
         speeds = speeds + np.random.default_rng(seed).normal(0.0, noise_rad_s, speeds.shape)
-    for t_s, speed in zip(t, speeds):
+    state_topic, alerts_topic = DEFAULT_TOPICS["state"], DEFAULT_TOPICS["alerts"]
+    for t_s, speed in zip(t.tolist(), speeds.tolist()):
         stamp = start_ns + round(t_s * 1e9)
         received = stamp + RECEIVE_DELAY_NS
-        recorder.write(SPEED_TOPIC, received, serialize_message(Float64(data=float(speed))), publish_time_ns=stamp)
-        result = engine.process(stamp, float(speed))
+        # CDR as serialize_message(Float64(data=speed)), serialize_message(convert.rotor_state_msg(...))
+        # and serialize_message(convert.alert_msg(...)) give it (rotor_monitor.ros.state_cdr).
+        recorder.write(SPEED_TOPIC, received, float64_cdr(speed), publish_time_ns=stamp)
+        result = engine.process(stamp, speed)
         if not isinstance(result, MonitorState):
             continue
-        recorder.write(DEFAULT_TOPICS["state"], received, serialize_message(convert.rotor_state_msg(result, frame_id)))
+        recorder.write(state_topic, received, rotor_state_cdr(result, frame_id))
         for alert in result.events:
             label = labels.get(alert.critical.order, "") if alert.critical is not None else ""
-            msg = convert.alert_msg(alert, int(result.level), label, frame_id)
-            recorder.write(DEFAULT_TOPICS["alerts"], received, serialize_message(msg))
+            recorder.write(alerts_topic, received, alert_cdr(alert, int(result.level), label, frame_id))
     status = recorder.close()
     if not status.ok:
         raise RuntimeError(status.message)

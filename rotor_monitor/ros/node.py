@@ -38,6 +38,7 @@ from rotor_monitor.ros.params import (
     settings_from_values,
 )
 from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder
+from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
 NODE_NAME = "rotor_monitor"
 STALE_CHECK_PERIOD_S = 0.1
@@ -307,7 +308,7 @@ class RotorMonitorNode(Node):
             self._last_speed_rad_s = result.speed_raw_rad_s
             self._last_sample_ns = result.stamp_ns
             # serialize once: the same CDR goes to the publisher and to the recording
-            state_cdr = serialize_message(convert.rotor_state_msg(result, self._frame_id))
+            state_cdr = rotor_state_cdr(result, self._frame_id)
             self._state_pub.publish(state_cdr)
             self._states_published += 1
             if recorder is not None:
@@ -342,11 +343,11 @@ class RotorMonitorNode(Node):
         if overall_level is None:
             overall_level = int(max(self.engine.levels().values(), default=Level.OK))
         label = self._order_label(alert.critical.order) if alert.critical is not None else ""
-        msg = convert.alert_msg(alert, overall_level, label, self._frame_id)
-        self._alert_pub.publish(msg)
+        cdr = alert_cdr(alert, overall_level, label, self._frame_id)
+        self._alert_pub.publish(cdr)
         self._alerts_published += 1
         if self._recorder is not None:
-            self._recorder.write(self._alert_pub.topic_name, time.time_ns(), serialize_message(msg))
+            self._recorder.write(self._alert_pub.topic_name, time.time_ns(), cdr)
 
     def publish_campbell(self) -> None:
         """The Campbell diagram of the current config (transient-local: late joiners get it)."""
