@@ -40,7 +40,9 @@ NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
 #: A full solve with eigenvectors (whirl sense, branch by MAC) when the speed moved this fraction
 #: from the last one; in between, the exact eigenvalues at each sample inherit those labels.
-LABEL_REFRESH_REL = 0.005
+LABEL_REFRESH_REL = 0.01
+#: ... but never closer than this (rad/s): at slow roll 0.5 % would be a full solve every few samples.
+LABEL_REFRESH_ABS = 0.25
 #: ... or when a root moved more than this fraction of its modulus, or the match is ambiguous.
 LABEL_MATCH_RTOL = 0.02
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
@@ -592,13 +594,16 @@ class MonitorEngine:
         """Roots and bearings at this speed: exact eigenvalues of the state matrix at this speed.
 
         Whirl sense and branch come from a full solve (eigenvectors, MAC against the Campbell
-        diagram) whenever the speed has moved LABEL_REFRESH_REL from the last one or the roots cannot
-        be matched unambiguously; otherwise each root inherits the labels of its nearest root of that
-        solve, which saves the eigenvectors (about half the cost). Raises ModelNotApplicable.
+        diagram) whenever the speed has moved LABEL_REFRESH_REL (at least LABEL_REFRESH_ABS) from the
+        last one or the roots cannot be matched unambiguously; otherwise each root inherits the labels
+        of its nearest root of that solve, which saves the eigenvectors (about half the cost). Raises
+        ModelNotApplicable.
         """
         coefficients = self.model.bearing_coefficients(speed)
         ref = self._labels
-        if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= LABEL_REFRESH_REL * ref.anchor_speed_rad_s:
+        if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= max(
+            LABEL_REFRESH_REL * ref.anchor_speed_rad_s, LABEL_REFRESH_ABS
+        ):
             roots = _eigvals(self.model.state_matrix(speed, coefficients))
             inherited = _inherit_labels(speed, roots, ref)
             if inherited is not None:
