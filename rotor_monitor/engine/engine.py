@@ -198,6 +198,32 @@ class _LabelledRoots:
         return self.roots + slope * (speed - self.speed_rad_s)
 
 
+def _value(cls: type, **fields: object) -> object:
+    """A frozen dataclass instance from all of its fields, in field order, without ``__init__``.
+
+    The same object (same ``__dict__``, so equal and pickled to the same bytes) as the constructor
+    gives; the generated frozen ``__init__`` sets each field through object.__setattr__, which the
+    hot path (a few value objects per sample at 1 kHz) can do without.
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
+_ARANGES: dict[int, np.ndarray] = {}
+
+
+def _arange(m: int) -> np.ndarray:
+    """np.arange(m), cached (read-only): the hot path asks for the same few sizes at every sample."""
+    out = _ARANGES.get(m)
+    if out is None:
+        out = np.arange(m)
+        out.setflags(write=False)
+        if len(_ARANGES) < 64:
+            _ARANGES[m] = out
+    return out
+
+
 def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) -> tuple[_Roots, _LabelledRoots] | None:
     """Give each root (Im > 0) the labels of its predicted reference root; None when not clear-cut.
 
@@ -205,7 +231,7 @@ def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) 
     less than half as far as its runner-up. Then this nearest-root matching is also the optimal
     assignment (each root sits at its row minimum), so no assignment solver is needed.
     """
-    pos = np.flatnonzero(eigenvalues.imag > 0)
+    pos = (eigenvalues.imag > 0).nonzero()[0]
     m = pos.size
     # A real matrix's roots come in exact conjugate pairs (LAPACK returns them so): the rest are real.
     if m != ref.roots.size or eigenvalues.size - 2 * m != ref.real_roots:
@@ -215,12 +241,12 @@ def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) 
         return _Roots(empty, np.zeros(0, dtype=complex), (), ()), ref
     lam = eigenvalues[pos]
     target = ref.predicted(speed)
-    cost = np.abs(lam[:, None] - target[None, :])
-    cost /= np.abs(target)[None, :]
+    cost = np.abs(np.subtract.outer(lam, target))
+    cost /= np.abs(target)
     best = cost.argmin(axis=1)
     if m > 1 and np.bincount(best, minlength=m).max() > 1:
         return None
-    rows = np.arange(m)
+    rows = _arange(m)
     matched = cost[rows, best]
     if matched.max() > LABEL_MATCH_RTOL:
         return None
@@ -560,7 +586,8 @@ class MonitorEngine:
         below = [p for p in proximities if p.side == "below"]
         above = [p for p in proximities if p.side == "above"]
         levels = self.levels()
-        return MonitorState(
+        return _value(  # type: ignore[return-value]
+            MonitorState,
             stamp_ns=stamp,
             speed_raw_rad_s=raw,
             speed_filtered_rad_s=speed,
@@ -627,7 +654,8 @@ class MonitorEngine:
         for watched in self.watched_criticals:
             c = watched.critical.speed_rad_s
             out.append(
-                CriticalProximity(
+                _value(
+                    CriticalProximity,
                     critical=watched.critical,
                     order_label=watched.label,
                     required_margin_pct=watched.required_pct(speed),
@@ -765,13 +793,16 @@ class MonitorEngine:
         re, freq = lam.real, lam.imag
         logdec = -2.0 * np.pi * re / freq
         orders = self._orders
-        if orders.size:
+        if orders.size == 1 and speed > 1e-200:  # the common case: one watched order (1x)
+            line = orders[0] * speed
+            sep = np.abs(freq - line) / line * 100.0
+            nearest_order = np.broadcast_to(orders[0], sep.shape)
+        elif orders.size:
             lines = orders * speed
             with np.errstate(over="ignore"):  # a speed of 1e-300 rad/s: inf, as float division gives
                 sep_all = np.abs(freq[None, :] - lines[:, None]) / lines[:, None] * 100.0
             pick = sep_all.argmin(axis=0)
-            cols = np.arange(lam.size)
-            sep = sep_all[pick, cols]
+            sep = sep_all[pick, _arange(lam.size)]
             nearest_order = orders[pick]
         else:
             sep = np.full(lam.size, math.inf)
@@ -779,7 +810,7 @@ class MonitorEngine:
         by_view = np.lexsort((re, freq, sep))
         least_k = int(np.lexsort((re, freq, logdec))[0])
         shown = by_view[: mon.nearest_modes].tolist()
-        excitable = np.flatnonzero(roots.forward & (sep <= mon.excitation_band_pct))
+        excitable = (roots.forward & (sep <= mon.excitation_band_pct)).nonzero()[0]
         weakest_k = -1
         if excitable.size:
             keys = (re[excitable], sep[excitable], freq[excitable], logdec[excitable])
@@ -787,7 +818,10 @@ class MonitorEngine:
         wanted = [*shown, least_k] if weakest_k < 0 else [*shown, least_k, weakest_k]
         picks = list(dict.fromkeys(wanted))  # one Mode object per root, shared as before
         mode_of = dict(zip(picks, roots.modes(picks)))
-        nearest = tuple(ModeView(mode_of[k], float(nearest_order[k]), float(sep[k])) for k in shown)
+        nearest = tuple(
+            _value(ModeView, mode=mode_of[k], nearest_order=float(nearest_order[k]), order_separation_pct=float(sep[k]))
+            for k in shown
+        )
         least = mode_of[least_k]
         if least.log_decrement < 0.0:
             wants[("stability", "unstable")] = _Want(
