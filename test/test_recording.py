@@ -102,8 +102,10 @@ def test_schema_text_is_rosbag2_concatenation_and_hashes_match_rosidl():
         assert REG.schema(msgtype).rihs01 == expected["hash_string"]
 
 
-def test_bag_reads_back_with_rosbags_and_mcap(tmp_path):
-    bag, rec = record_sample_bag(tmp_path, n=200)
+@pytest.mark.parametrize("background", [True, False], ids=["writer_thread", "caller_thread"])
+def test_bag_reads_back_with_rosbags_and_mcap(tmp_path, background):
+    """The same bag whether a writer thread (the node) or the caller's thread (replay) writes it."""
+    bag, rec = record_sample_bag(tmp_path, n=200, background=background)
     status = rec.close()
     assert status.ok, status.message
     assert status.messages_written == 1 + 400 + 4 + 4
@@ -157,8 +159,11 @@ def test_bag_reads_back_with_rosbags_and_mcap(tmp_path):
     assert records[SESSION_METADATA]["rotor_monitor.software_version"] == "9.9.9-test"
 
 
-def test_split_by_duration_and_size_with_zstd(tmp_path):
-    bag, rec = record_sample_bag(tmp_path / "d", n=1000, max_bag_duration_s=0.25, compression="zstd")
+@pytest.mark.parametrize("background", [True, False], ids=["writer_thread", "caller_thread"])
+def test_split_by_duration_and_size_with_zstd(tmp_path, background):
+    bag, rec = record_sample_bag(
+        tmp_path / "d", n=1000, max_bag_duration_s=0.25, compression="zstd", background=background
+    )
     assert rec.close().ok
     files = sorted(bag.glob("*.mcap"))
     assert len(files) == 4  # 1 s of samples in 0.25 s pieces
@@ -176,7 +181,7 @@ def test_split_by_duration_and_size_with_zstd(tmp_path):
         times = [t for _, t, _ in reader.messages()]
         assert times == sorted(times)
 
-    bag2, rec2 = record_sample_bag(tmp_path / "s", n=1000, max_bag_size_bytes=100_000)
+    bag2, rec2 = record_sample_bag(tmp_path / "s", n=1000, max_bag_size_bytes=100_000, background=background)
     assert rec2.close().ok
     sizes = [p.stat().st_size for p in sorted(bag2.glob("*.mcap"))]
     assert len(sizes) >= 3
@@ -244,11 +249,14 @@ def test_read_only_folder_gives_error_status(tmp_path):
         _umount(target)
 
 
-def test_full_disk_stops_recording_not_the_caller(tmp_path):
+@pytest.mark.parametrize("background", [True, False], ids=["writer_thread", "caller_thread"])
+def test_full_disk_stops_recording_not_the_caller(tmp_path, background):
     target = tmp_path / "tiny"
     _mount(["-t", "tmpfs", "-o", "size=200k", "tmpfs"], target)
     try:
-        rec = SessionRecorder(target, config_text=CONFIG_TEXT, software_version="x", flush_interval_s=0.02)
+        rec = SessionRecorder(
+            target, config_text=CONFIG_TEXT, software_version="x", flush_interval_s=0.02, background=background
+        )
         rec.add_topic("/rotor_monitor/state", "rotor_monitor_msgs/msg/RotorState")
         data = REG.serialize(rotor_state(1), "rotor_monitor_msgs/msg/RotorState")
         for i in range(3000):  # ~1 MB: five times the file system

@@ -533,6 +533,7 @@ def _run(
             software_version=__version__,
             flush_interval_s=OUTPUT_FLUSH_INTERVAL_S,
             metadata_interval_s=OUTPUT_FLUSH_INTERVAL_S,
+            background=False,  # one core: writing in this thread beats handing the GIL to a writer thread
             custom_data={
                 "rotor_monitor.replay_of": str(bag),
                 "rotor_monitor.replay_config": summary.config_source,

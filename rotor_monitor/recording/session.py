@@ -105,6 +105,9 @@ class SessionRecorder:
         compression: "none" or "zstd" (MCAP chunk compression; "lz4" also works).
         name: session directory name (default: from the start time); must not exist yet.
         custom_data: extra key/values for metadata.yaml's custom_data and the metadata record.
+        background: write from a thread of its own (the live node: write() never waits for the
+            disk). False writes in the caller's thread: for an offline replay on one core, where
+            a second thread only adds GIL hand-overs and crash safety does not matter.
     """
 
     def __init__(
@@ -123,6 +126,7 @@ class SessionRecorder:
         chunk_size_bytes: int = 1024 * 1024,
         queue_limit: int = 200_000,
         registry: SchemaRegistry | None = None,
+        background: bool = True,
     ) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {sorted(COMPRESSIONS)}, not {compression!r}")
@@ -166,6 +170,7 @@ class SessionRecorder:
         self._bytes_closed = 0  # bytes of files already closed
         self._dropped = 0
         self._thread: threading.Thread | None = None
+        self._background = background
 
         try:
             self._create_directory(folder, explicit=name is not None)
@@ -175,8 +180,9 @@ class SessionRecorder:
             self._fail(f"cannot start recording in {self.path}: {exc.strerror or exc}")
             return
         self._set_message(f"recording to {self.path}")
-        self._thread = threading.Thread(target=self._run, name=f"recorder:{self.name}", daemon=True)
-        self._thread.start()
+        if background:
+            self._thread = threading.Thread(target=self._run, name=f"recorder:{self.name}", daemon=True)
+            self._thread.start()
 
     # ------------------------------------------------------------------ caller side
 
@@ -215,7 +221,10 @@ class SessionRecorder:
                 return
             self._topics[topic] = info
             self._counts[topic] = 0
-        self._queue.append(("topic", info))
+        if self._background:
+            self._queue.append(("topic", info))
+        else:
+            self._handle_now(("topic", info))
 
     def write(self, topic: str, stamp_ns: int, cdr: bytes, publish_time_ns: int = 0) -> None:
         """Queue one serialized message. Never raises, never blocks for long.
@@ -231,7 +240,11 @@ class SessionRecorder:
                 self._dropped += 1
                 self._set_error(f"recording falls behind: {self._dropped} messages dropped (queue full)")
                 return
-            self._queue.append(("msg", topic, int(stamp_ns), bytes(cdr), int(publish_time_ns) or int(stamp_ns)))
+            item = ("msg", topic, int(stamp_ns), bytes(cdr), int(publish_time_ns) or int(stamp_ns))
+            if self._background:
+                self._queue.append(item)
+            else:
+                self._handle_now(item)
         except Exception as exc:
             with contextlib.suppress(Exception):
                 self._dropped += 1
@@ -239,6 +252,10 @@ class SessionRecorder:
 
     def sync(self, timeout_s: float = 10.0) -> bool:
         """Wait until everything queued so far is written and flushed to the OS (True if done)."""
+        if not self._background:
+            done = threading.Event()
+            self._handle_now(("sync", done))
+            return done.is_set() and not self._failed
         if self._thread is None or not self._thread.is_alive():
             return False
         done = threading.Event()
@@ -251,6 +268,10 @@ class SessionRecorder:
         if self._closed:
             return self.status
         self._closed = True
+        if not self._background:
+            if not self._failed:
+                self._finish()
+            return self.status
         if self._thread is not None and self._thread.is_alive():
             self._queue.append(("stop",))
             self._wake.set()
@@ -461,6 +482,10 @@ class SessionRecorder:
                 self._fail(f"internal error: {type(exc).__name__}: {exc}")
         if self._failed:
             return
+        self._finish()
+
+    def _finish(self) -> None:
+        """Finish the open file (summary, footer) and write the final metadata.yaml."""
         try:
             self._finish_file()
             self._write_metadata()
@@ -469,3 +494,14 @@ class SessionRecorder:
                 self._message = done if self._ok else f"{done}; earlier: {self._message}"
         except OSError as exc:
             self._fail(f"{exc.strerror or exc} while closing ({getattr(exc, 'filename', None) or self.path})")
+
+    def _handle_now(self, item: tuple) -> None:
+        """Foreground mode: one item in the caller's thread, failures recorded as the thread would."""
+        if self._failed:
+            return
+        try:
+            self._handle(item)
+        except OSError as exc:
+            self._fail(f"{exc.strerror or exc} ({getattr(exc, 'filename', None) or self.path})")
+        except Exception as exc:
+            self._fail(f"internal error: {type(exc).__name__}: {exc}")
