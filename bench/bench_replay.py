@@ -63,6 +63,19 @@ def _write_cost_us(work: Path, calls: int = 20000) -> float:
     return float(np.median(times) * 1e6)
 
 
+def _eigvals_us(config: object, calls: int = 2000) -> float:
+    """Median time of a bare numpy.linalg.eigvals of the default rotor's 48x48 state matrix (us)."""
+    from rotor_monitor.physics.rotor import RotorModel
+
+    a = RotorModel.from_config(config.rotor).state_matrix(150.0)  # type: ignore[attr-defined]
+    times = np.empty(calls)
+    for i in range(calls):
+        t0 = time.perf_counter()
+        np.linalg.eigvals(a)
+        times[i] = time.perf_counter() - t0
+    return float(np.median(times) * 1e6)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--samples", type=int, default=10_000, help="speed samples in the bag")
@@ -139,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(f"replay to output bag  : {med_replay:8.0f} samples/s  ({np.median(replay_us):7.1f} us/sample)")
         print(f"engine alone          : {1e6 / med_engine:8.0f} samples/s  ({med_engine:7.1f} us/sample)")
+        floor_us = _eigvals_us(config)
+        print(
+            f"bare numpy eigvals 48x48 (the floor of any sample, measured now): {floor_us:.1f} us median;"
+            f" engine / eigvals = {med_engine / floor_us:.2f}"
+        )
         print(f"read + decode only    : {np.median(read_rates):8.0f} samples/s")
         print(
             f"replay without engine : {1e6 / np.median(overhead_us):8.0f} samples/s  "
