@@ -94,7 +94,7 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                      ""))  # fmt: skip
         rows.append(("load", f"burst of {load['burst_published']} at {load['burst_rate_hz'] / 1000:.0f} kHz",
                      f"{load['burst_states']} states out, {load['burst_published'] - load['burst_states']} dropped "
-                     "(best-effort queue of 100)", "node survived"))  # fmt: skip
+                     "(best-effort speed queue of 1000)", "node survived"))  # fmt: skip
         rss = load["rss_mib"]
         rows.append(("soak", "memory (RSS)", f"{rss[0]:.1f} -> {rss[-1]:.1f} MiB, slope "
                      f"{load.get('rss_slope_mib_per_min', float('nan')):.2f} MiB/min",

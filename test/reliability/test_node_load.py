@@ -115,7 +115,7 @@ def _last_input(run) -> dict[str, str]:
 
 def test_200_hz_phase(run):
     """Every state of the 200 Hz phase is one of its samples; losses are a figure (asserted when STRICT:
-    on a starved machine the DDS queue of 100 samples overflows before the node sees them)."""
+    on a starved machine the DDS queue of 1000 samples overflows before the node sees them)."""
     ks, _ = _states(run)
     published = len(run["gen_a"]["times_ns"])
     got = [k for k in ks if k < SOAK_START]
