@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -33,7 +32,6 @@ from rotor_monitor.engine.state import (
 )
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
-from rotor_monitor.physics import lapack
 from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel
 from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl
@@ -50,11 +48,18 @@ LABEL_MATCH_RTOL = 0.02
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
 
-#: All eigenvalues of the state matrix: LAPACK dgeev as numpy.linalg.eigvals calls it (bit-identical),
-#: but without holding the GIL, so a prefetch thread can solve the next samples meanwhile.
-_eigvals = lapack.eigvals
-#: Samples solved ahead at most (the node's backlog after a busy moment).
-PREFETCH_MAX = 256
+try:  # numpy's own LAPACK gufunc behind np.linalg.eigvals, without the wrapper's checks (~10 us)
+    from numpy.linalg import _umath_linalg
+
+    def _eigvals(a: np.ndarray) -> np.ndarray:
+        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
+        return _umath_linalg.eigvals(a, signature="d->D")
+
+except ImportError:  # pragma: no cover - another numpy layout
+
+    def _eigvals(a: np.ndarray) -> np.ndarray:
+        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
+        return np.asarray(np.linalg.eigvals(a), dtype=complex)
 
 
 def _rpm(speed_rad_s: float) -> float:
@@ -379,8 +384,6 @@ class MonitorEngine:
         self._stale = False
         self._last_reject_ns: int | None = None
         self._labels: _LabelledRoots | None = None
-        self._ahead: dict[float, Future] = {}  # speed -> (bearings, eigenvalues) being solved ahead
-        self._worker: ThreadPoolExecutor | None = None
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
 
     # ------------------------------------------------------------------ set-up
@@ -443,8 +446,7 @@ class MonitorEngine:
 
     # ------------------------------------------------------------------ input
 
-    def _validate(self, stamp_ns: object, speed: object, last_stamp_ns: object = ...) -> Rejection | None:
-        last = self._last_stamp_ns if last_stamp_ns is ... else last_stamp_ns
+    def _validate(self, stamp_ns: object, speed: object) -> Rejection | None:
         try:
             stamp = int(stamp_ns)  # type: ignore[call-overload]
             if stamp != stamp_ns or isinstance(stamp_ns, bool):
@@ -465,99 +467,14 @@ class MonitorEngine:
             return Rejection(
                 stamp, value, "over_range", f"|speed| {value:g} rad/s above the limit {self.max_speed_rad_s:g} rad/s"
             )
-        if last is not None:
-            if stamp < last:  # type: ignore[operator]
-                return Rejection(stamp, value, "time_backwards", f"timestamp {stamp} ns before {last} ns")
-            if stamp == last:
+        if self._last_stamp_ns is not None:
+            if stamp < self._last_stamp_ns:
+                return Rejection(
+                    stamp, value, "time_backwards", f"timestamp {stamp} ns before {self._last_stamp_ns} ns"
+                )
+            if stamp == self._last_stamp_ns:
                 return Rejection(stamp, value, "duplicate", f"timestamp {stamp} ns repeated")
         return None
-
-    # ------------------------------------------------------------------ solving ahead
-
-    def expected_speeds(self, samples: list[tuple[int, float]]) -> list[float | None]:
-        """The speed (rad/s) each sample would be solved at if fed to ``process`` next, in order.
-
-        None where the sample would be rejected or the model would not be solved (standstill, slow
-        roll, reverse rotation). No side effects: the same filter and staleness rules as ``process``
-        on a copy of its state.
-        """
-        last, filtered, stale = self._last_stamp_ns, self._filtered, self._stale
-        timeout_ns = int(self._mon.stale_timeout_s * NS)
-        tau = self._mon.speed_filter_time_constant_s
-        low = self.min_model_speed_rad_s
-        out: list[float | None] = []
-        for stamp_ns, speed in samples:
-            if self._validate(stamp_ns, speed, last) is not None:
-                out.append(None)
-                continue
-            stamp, raw = int(stamp_ns), float(speed)
-            gap = None if last is None else stamp - last
-            if gap is not None and gap > timeout_ns and not stale:
-                stale = True
-            restart = stale or gap is None
-            stale = False
-            last = stamp
-            if restart or filtered is None or tau <= 0.0 or gap is None:
-                filtered = raw
-            else:
-                filtered = filtered + (1.0 - math.exp(-(gap / NS) / tau)) * (raw - filtered)
-            solve = filtered >= low and filtered > 0.0 and filtered >= -self._mon.reverse_rotation_threshold_rad_s
-            out.append(filtered if solve else None)
-        return out
-
-    def prefetch(self, samples: list[tuple[int, float]]) -> int:
-        """Start solving the samples that will follow (bearings and eigenvalues, in a worker thread).
-
-        For a caller holding a backlog (the node after a busy moment): while ``process`` works on one
-        sample in Python, LAPACK solves the next ones without the GIL. ``process`` takes a solution
-        only for exactly the speed it computes itself, so the states are bit-identical with or without
-        prefetching. Returns how many solves were started.
-        """
-        started = 0
-        for speed in self.expected_speeds(samples[:PREFETCH_MAX]):
-            if speed is None or speed in self._ahead:
-                continue
-            if self._worker is None:
-                self._worker = ThreadPoolExecutor(1, thread_name_prefix="rotor-engine-ahead")
-            if len(self._ahead) >= PREFETCH_MAX:
-                break
-            self._ahead[speed] = self._worker.submit(self._solve_ahead, speed)
-            started += 1
-        return started
-
-    def _solve_ahead(self, speed: float) -> tuple[tuple[BearingCoefficients, ...], np.ndarray]:
-        coefficients = self.model.bearing_coefficients(speed)
-        return coefficients, _eigvals(self.model.state_matrix(speed, coefficients))
-
-    def _take_ahead(self, speed: float) -> tuple[tuple[BearingCoefficients, ...], np.ndarray] | None:
-        future = self._ahead.pop(speed, None)
-        if future is None:
-            if self._ahead and len(self._ahead) > PREFETCH_MAX // 2:
-                self._drop_ahead()  # the caller went another way (rejections, a reset): start afresh
-            return None
-        try:
-            return future.result()
-        except Exception:  # ModelNotApplicable and the like: solve here, where it is raised properly
-            return None
-
-    def _drop_ahead(self) -> None:
-        for future in self._ahead.values():
-            future.cancel()
-        self._ahead.clear()
-
-    def __getstate__(self) -> dict:
-        """Pickle and deepcopy without the solve-ahead thread and its pending solves (a copy solves inline)."""
-        state = self.__dict__.copy()
-        state["_worker"] = None
-        state["_ahead"] = {}
-        return state
-
-    def close(self) -> None:
-        """Stop the prefetch worker (if one was started); the engine still works, solving inline."""
-        self._drop_ahead()
-        worker, self._worker = self._worker, None
-        if worker is not None:
-            worker.shutdown(wait=True, cancel_futures=True)
 
     def process(self, stamp_ns: int, speed_rad_s: float) -> MonitorState | Rejection:
         """Feed one sample; return its state, or a Rejection (counted) for a bad sample."""
@@ -709,13 +626,12 @@ class MonitorEngine:
         of its nearest root of that solve, which saves the eigenvectors (about half the cost). Raises
         ModelNotApplicable.
         """
-        ahead = self._take_ahead(speed) if self._ahead else None
-        coefficients = ahead[0] if ahead is not None else self.model.bearing_coefficients(speed)
+        coefficients = self.model.bearing_coefficients(speed)
         ref = self._labels
         if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= max(
             LABEL_REFRESH_REL * ref.anchor_speed_rad_s, LABEL_REFRESH_ABS
         ):
-            roots = ahead[1] if ahead is not None else _eigvals(self.model.state_matrix(speed, coefficients))
+            roots = _eigvals(self.model.state_matrix(speed, coefficients))
             inherited = _inherit_labels(speed, roots, ref)
             if inherited is not None:
                 self._labels = inherited[1]

@@ -255,45 +255,21 @@ class RotorMonitorNode(Node):
         return self._subscription
 
     def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
-        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many.
-
-        A backlog (the node fell behind for a moment) is taken at once and handed to the engine to
-        solve ahead: LAPACK works on the next samples in a second thread, without the GIL, while
-        this one handles the current sample in Python. The states are the same either way.
-        """
+        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many."""
         sub = self._subscription
-        taken: list[tuple[bytes, dict]] = []
-        while len(taken) < limit and sub is not None:
+        done = 0
+        while done < limit and sub is not None:
             try:
                 with sub.handle:
-                    item = sub.handle.take_message(sub.msg_type, True)
+                    taken = sub.handle.take_message(sub.msg_type, True)
             except Exception:  # destroyed while shutting down: the executor takes over again
                 break
-            if item is None:
+            if taken is None:
                 break
-            taken.append(item)
-        if len(taken) > 1:
-            self._prefetch(taken)
-        for cdr, info in taken:
-            self._on_sample(cdr, info)
-        return len(taken)
-
-    def _prefetch(self, taken: list[tuple[bytes, dict]]) -> None:
-        """Let the engine solve the backlog ahead (never raises: it only saves time)."""
-        prefetch = getattr(self.engine, "prefetch", None)
-        if prefetch is None:
-            return
-        try:
-            samples = []
-            for cdr, info in taken:
-                sample = self._decoder.decode(cdr)
-                if isinstance(sample, DecodeError):
-                    continue
-                stamp = sample.stamp_ns or (info.get("source_timestamp", 0) if isinstance(info, dict) else 0)
-                samples.append((stamp, sample.speed_rad_s))
-            prefetch(samples)
-        except Exception as exc:
-            self.get_logger().warning(f"solving ahead failed: {exc!r}", throttle_duration_sec=5.0)
+            self._on_sample(taken[0], taken[1])
+            done += 1
+            sub = self._subscription
+        return done
 
     def _on_sample(self, cdr: bytes, info: dict) -> None:
         """One speed sample: decode, record raw, process, publish. Never raises."""
@@ -560,9 +536,7 @@ class RotorMonitorNode(Node):
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
         self._set_bad_hold(settings)
         if rebuild:
-            old, self.engine = self.engine, engine
-            with contextlib.suppress(Exception):
-                getattr(old, "close", lambda: None)()  # its solve-ahead thread, if it had one
+            self.engine = engine
             self._last_state = None
             self.publish_campbell()
             self.get_logger().info(f"config changed ({settings.config_sha256[:12]}): engine rebuilt")
@@ -587,8 +561,6 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):  # shutting down anyway
                 self.destroy_subscription(self._subscription)
             self._subscription = None
-        with contextlib.suppress(Exception):
-            getattr(self.engine, "close", lambda: None)()  # its solve-ahead thread, if it had one
         if self._recorder is not None:
             status = self._recorder.close()
             self._recorder = None

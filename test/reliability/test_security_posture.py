@@ -5,8 +5,6 @@
 - No network beyond DDS: no socket, http, urllib, ftplib, smtplib, xmlrpc; subprocess only in the
   demo (which starts the node and the simulator by argument list, never through a shell).
 - Dynamic imports only of names built from constants or of ``<pkg>.msg`` message modules.
-- ctypes only in physics/lapack.py, which loads the OpenBLAS of numpy's own wheel (a file under
-  numpy.libs, found next to numpy's package) and calls one fixed LAPACK routine.
 """
 
 from __future__ import annotations
@@ -28,8 +26,6 @@ FORBIDDEN_MODULES = {
 UNSAFE_YAML = {"load", "load_all", "full_load", "full_load_all", "unsafe_load", "unsafe_load_all"}
 SAFE_LOADERS = {"SafeLoader", "CSafeLoader"}
 SUBPROCESS_OK = {"demo.py"}  # starts rotor-monitor run / simulate and unshare, argument lists only
-# ctypes only to call dgeev of the OpenBLAS inside numpy's own wheel (numpy.libs), by a fixed name
-CTYPES_OK = {"physics/lapack.py"}
 DYNAMIC_IMPORT_OK = {
     ("cli/__init__.py", "rotor_monitor.cli."),  # a module of the COMMANDS tuple
     ("ros/msgdict.py", ".msg"),  # <pkg>.msg of a message type name
@@ -53,8 +49,7 @@ def test_no_code_execution_or_network(name: str, tree: ast.Module) -> None:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             mods = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
             for mod in mods:
-                allowed = (mod == "subprocess" and name in SUBPROCESS_OK) or (mod == "ctypes" and name in CTYPES_OK)
-                if mod.split(".")[0] in FORBIDDEN_MODULES and not allowed:
+                if mod.split(".")[0] in FORBIDDEN_MODULES and not (mod == "subprocess" and name in SUBPROCESS_OK):
                     problems.append(f"line {node.lineno}: imports {mod}")
         elif isinstance(node, ast.Call):
             func = node.func
@@ -103,14 +98,3 @@ def test_every_yaml_load_in_the_package_is_safe() -> None:
         text = path.read_text()
         for bad in ("yaml.Loader", "UnsafeLoader", "FullLoader", "unsafe_load", "full_load"):
             assert bad not in text, f"{path}: {bad}"
-
-
-def test_ctypes_loads_only_numpys_own_openblas() -> None:
-    """physics/lapack.py: the one library path comes from numpy's package directory, one fixed symbol."""
-    tree = ast.parse((PACKAGE / "physics" / "lapack.py").read_text())
-    loads = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and ast.unparse(n.func) == "ctypes.CDLL"]
-    assert len(loads) == 1 and ast.unparse(loads[0].args[0]) == "str(path)"
-    source = ast.unparse(tree)
-    assert "libs = Path(np.__file__).resolve().parent.parent / 'numpy.libs'" in source
-    assert "libs.glob('libscipy_openblas64_*.so')" in source
-    assert "_SYMBOL = 'scipy_dgeev_64_'" in source
