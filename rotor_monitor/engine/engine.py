@@ -40,7 +40,7 @@ NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
 #: A full solve with eigenvectors (whirl sense, branch by MAC) when the speed moved this fraction
 #: from the last one; in between, the exact eigenvalues at each sample inherit those labels.
-LABEL_REFRESH_REL = 0.01
+LABEL_REFRESH_REL = 0.02
 #: ... but never closer than this (rad/s): at slow roll 0.5 % would be a full solve every few samples.
 LABEL_REFRESH_ABS = 0.25
 #: ... or when a root moved more than this fraction of its modulus, or the match is ambiguous.

@@ -78,6 +78,19 @@ def _load_pair(static_load_n: object) -> tuple[float, float]:
     return wx, wy
 
 
+def _frozen_pair(static_load_n: object, wx: float, wy: float) -> np.ndarray:
+    """The load as a read-only float array (2,): itself when it is one already (owning its data), else a copy."""
+    if (
+        isinstance(static_load_n, np.ndarray)
+        and static_load_n.dtype == np.float64
+        and static_load_n.shape == (2,)
+        and not static_load_n.flags.writeable
+        and static_load_n.base is None  # owns its data: nobody can change it through another array
+    ):
+        return static_load_n
+    return frozen_array((wx, wy))
+
+
 # --------------------------------------------------------------------------- linear
 
 
@@ -327,16 +340,21 @@ class ShortFilmBearing:
         cyy = c_rr * ss + 2.0 * c_rt * cs + c_tt * cc
         if sign < 0.0:  # mirror back: M -> D M D, D = diag(1, -1)
             kxy, kyx, cxy = -kxy, -kyx, -cxy
-        return BearingCoefficients(
-            self.node,
-            self.model,
-            speed,
-            frozen_array((wx, wy)),
-            eps,
-            phi,
-            frozen_array(((kxx, kxy), (kyx, kyy))),
-            frozen_array(((cxx, cxy), (cxy, cyy))),
+        # The hot path of the monitor (every bearing at every sample): the frozen value object is
+        # filled through its __dict__ (same object as the constructor gives), and a load that is
+        # already a read-only float pair (the rotor model's static rows) is kept, not copied.
+        out = object.__new__(BearingCoefficients)
+        out.__dict__.update(
+            node=self.node,
+            model=self.model,
+            speed_rad_s=speed,
+            static_load_n=_frozen_pair(static_load_n, wx, wy),
+            eccentricity_ratio=eps,
+            attitude_angle_rad=phi,
+            stiffness_n_m=frozen_array(((kxx, kxy), (kyx, kyy))),
+            damping_n_s_m=frozen_array(((cxx, cxy), (cxy, cyy))),
         )
+        return out
 
 
 def make_bearing(cfg: BearingConfig) -> Bearing:
