@@ -34,7 +34,7 @@ from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel
-from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl
+from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl, value_of
 
 NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
@@ -196,18 +196,6 @@ class _LabelledRoots:
         prev_speed, prev_roots = self.previous
         slope = (self.roots - prev_roots) / (self.speed_rad_s - prev_speed)
         return self.roots + slope * (speed - self.speed_rad_s)
-
-
-def _value(cls: type, **fields: object) -> object:
-    """A frozen dataclass instance from all of its fields, in field order, without ``__init__``.
-
-    The same object (same ``__dict__``, so equal and pickled to the same bytes) as the constructor
-    gives; the generated frozen ``__init__`` sets each field through object.__setattr__, which the
-    hot path (a few value objects per sample at 1 kHz) can do without.
-    """
-    obj = object.__new__(cls)
-    obj.__dict__.update(fields)
-    return obj
 
 
 _ARANGES: dict[int, np.ndarray] = {}
@@ -586,7 +574,7 @@ class MonitorEngine:
         below = [p for p in proximities if p.side == "below"]
         above = [p for p in proximities if p.side == "above"]
         levels = self.levels()
-        return _value(  # type: ignore[return-value]
+        return value_of(  # type: ignore[return-value]
             MonitorState,
             stamp_ns=stamp,
             speed_raw_rad_s=raw,
@@ -607,15 +595,6 @@ class MonitorEngine:
             samples_accepted=self._accepted,
             samples_rejected=self.samples_rejected,
         )
-
-    def modes_at(self, speed: float) -> tuple[tuple[Mode, ...], tuple[BearingCoefficients, ...]]:
-        """Modes (sorted by frequency) and bearings at this speed, as the hot path finds them.
-
-        Advances the label memory like a sample does. Raises ModelNotApplicable.
-        """
-        roots, bearings = self._roots_at(speed)
-        order = np.lexsort((roots.roots.real, roots.roots.imag)).tolist()
-        return tuple(roots.modes(order)), bearings
 
     def _roots_at(self, speed: float) -> tuple[_Roots, tuple[BearingCoefficients, ...]]:
         """Roots and bearings at this speed: exact eigenvalues of the state matrix at this speed.
@@ -654,7 +633,7 @@ class MonitorEngine:
         for watched in self.watched_criticals:
             c = watched.critical.speed_rad_s
             out.append(
-                _value(
+                value_of(
                     CriticalProximity,
                     critical=watched.critical,
                     order_label=watched.label,
@@ -819,7 +798,9 @@ class MonitorEngine:
         picks = list(dict.fromkeys(wanted))  # one Mode object per root, shared as before
         mode_of = dict(zip(picks, roots.modes(picks)))
         nearest = tuple(
-            _value(ModeView, mode=mode_of[k], nearest_order=float(nearest_order[k]), order_separation_pct=float(sep[k]))
+            value_of(
+                ModeView, mode=mode_of[k], nearest_order=float(nearest_order[k]), order_separation_pct=float(sep[k])
+            )
             for k in shown
         )
         least = mode_of[least_k]

@@ -43,7 +43,7 @@ import numpy as np
 from rotor_monitor.config import BearingConfig, FilmBearingConfig, LinearBearingConfig, TableBearingConfig
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics.porous import PLAIN, FlowFactors, flow_factors
-from rotor_monitor.physics.types import BearingCoefficients, frozen_array
+from rotor_monitor.physics.types import BearingCoefficients, frozen_array, value_of
 
 _PI = math.pi
 _PI2 = math.pi * math.pi
@@ -340,11 +340,10 @@ class ShortFilmBearing:
         cyy = c_rr * ss + 2.0 * c_rt * cs + c_tt * cc
         if sign < 0.0:  # mirror back: M -> D M D, D = diag(1, -1)
             kxy, kyx, cxy = -kxy, -kyx, -cxy
-        # The hot path of the monitor (every bearing at every sample): the frozen value object is
-        # filled through its __dict__ (same object as the constructor gives), and a load that is
-        # already a read-only float pair (the rotor model's static rows) is kept, not copied.
-        out = object.__new__(BearingCoefficients)
-        out.__dict__.update(
+        # The hot path of the monitor (every bearing at every sample): no frozen __init__, and a load
+        # that is already a read-only float pair (the rotor model's static rows) is kept, not copied.
+        return value_of(  # type: ignore[return-value]
+            BearingCoefficients,
             node=self.node,
             model=self.model,
             speed_rad_s=speed,
@@ -354,7 +353,6 @@ class ShortFilmBearing:
             stiffness_n_m=frozen_array(((kxx, kxy), (kyx, kyy))),
             damping_n_s_m=frozen_array(((cxx, cxy), (cxy, cyy))),
         )
-        return out
 
 
 def make_bearing(cfg: BearingConfig) -> Bearing:

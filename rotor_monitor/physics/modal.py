@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, value_of
 
 #: Two roots count as repeated when |lambda_i - lambda_j| <= this times |lambda_i|.
 DEGENERATE_RTOL = 1e-6
@@ -79,30 +79,20 @@ def whirl_of_shapes(shapes: np.ndarray, unit_norm: bool = False) -> list[Whirl]:
     is judged by the orbit of the axis slope (dx/dz, dy/dz) = (theta_y, -theta_x) instead.
     ``unit_norm`` says the columns already have unit 2-norm (as :func:`normalise_eigenvectors` leaves them).
     """
-    x, y = shapes[0::4], shapes[1::4]
-    xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
-    amp = xr * xr + xi * xi + yr * yr + yi * yi
-    peak = amp.max(axis=0)
-    if unit_norm:
-        tilt = peak <= 1e-24
-    else:
-        tilt = peak <= 1e-24 * np.linalg.norm(shapes, axis=0) ** 2
-    if np.any(tilt):
-        x = np.where(tilt, shapes[3::4], x)
-        y = np.where(tilt, -shapes[2::4], y)
-        xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
-        amp = xr * xr + xi * xi + yr * yr + yi * yi
-        peak = amp.max(axis=0)
-    cross2 = 2.0 * (xr * yi - xi * yr)  # 2 Im(conj(X) Y)
-    significant = amp > (NEGLIGIBLE_AMPLITUDE**2) * peak
-    limit = PLANAR_TOL * amp
-    fwd = np.any(significant & (cross2 < -limit), axis=0)
-    bwd = np.any(significant & (cross2 > limit), axis=0)
-    code = fwd + 2 * bwd
-    return [_WHIRL_CODES[c] for c in code.tolist()]
+    return [_WHIRL_CODES[c] for c in _whirl_codes_rows(shapes.T, unit_norm).tolist()]
 
 
 _WHIRL_CODES = (Whirl.PLANAR, Whirl.FORWARD, Whirl.BACKWARD, Whirl.MIXED)  # by fwd + 2 bwd
+
+
+def _rates(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """|lambda|, damping ratio -Re/|lambda| (0 at lambda = 0) and log decrement -2 pi Re/|Im| (inf for
+    a real root), elementwise over any array of roots: one formula for classify and classify_stack."""
+    re, im = values.real, values.imag
+    absval = np.abs(values)
+    zeta = np.divide(-re, absval, out=np.zeros_like(re), where=absval > 0)
+    logdec = np.divide(-2.0 * np.pi * re, np.abs(im), out=np.full_like(re, np.inf), where=im != 0)
+    return absval, zeta, logdec
 
 
 def classify(
@@ -125,10 +115,8 @@ def classify(
     values.setflags(write=False)
     vectors.setflags(write=False)
 
-    re, im = values.real, values.imag
-    absval = np.abs(values)
-    zeta = np.divide(-re, absval, out=np.zeros_like(re), where=absval > 0)
-    logdec = np.divide(-2.0 * np.pi * re, np.abs(im), out=np.full_like(re, np.inf), where=im != 0)
+    im = values.imag
+    absval, zeta, logdec = _rates(values)
 
     pos = np.flatnonzero(im > 0)
     real_idx = np.flatnonzero(im == 0)
@@ -170,16 +158,16 @@ def _mode(index: int, eigenvalue: complex, frequency: float, zeta: float, logdec
     Same object as the constructor gives (fields set in the instance dict, branch -1), about three
     times faster; it matters because a solve builds ~25 of them per speed point.
     """
-    mode = object.__new__(Mode)
-    d = mode.__dict__
-    d["index"] = index
-    d["eigenvalue"] = complex(eigenvalue)
-    d["frequency_rad_s"] = frequency
-    d["damping_ratio"] = zeta
-    d["log_decrement"] = logdec
-    d["whirl"] = whirl
-    d["branch"] = -1
-    return mode
+    return value_of(  # type: ignore[return-value]
+        Mode,
+        index=index,
+        eigenvalue=complex(eigenvalue),
+        frequency_rad_s=frequency,
+        damping_ratio=zeta,
+        log_decrement=logdec,
+        whirl=whirl,
+        branch=-1,
+    )
 
 
 def modes_from_roots(
@@ -248,10 +236,8 @@ def classify_stack(eigenvalues: np.ndarray, eigenvectors: np.ndarray, n_dof: int
     values.setflags(write=False)
     vectors.setflags(write=False)
 
-    re, im = values.real, values.imag
-    absval = np.abs(values)
-    zeta = np.divide(-re, absval, out=np.zeros_like(re), where=absval > 0)
-    logdec = np.divide(-2.0 * np.pi * re, np.abs(im), out=np.full_like(re, np.inf), where=im != 0)
+    im = values.imag
+    absval, zeta, logdec = _rates(values)
 
     pos = im > 0
     real = im == 0
@@ -302,20 +288,27 @@ def _normalise_stack(vectors: np.ndarray, n_dof: int) -> None:
     vectors *= (np.conj(ref) / denom)[:, None, :]
 
 
-def _whirl_codes_rows(shapes: np.ndarray) -> np.ndarray:
-    """Whirl codes (fwd + 2 bwd) of unit-norm displacement shapes given as rows (m, n_dof)."""
+def _whirl_codes_rows(shapes: np.ndarray, unit_norm: bool = True) -> np.ndarray:
+    """Whirl codes (fwd + 2 bwd, into ``_WHIRL_CODES``) of displacement shapes given as rows (m, n_dof).
+
+    The one implementation of :func:`whirl_of_shapes` (which passes its columns as rows) and of the
+    stacked classification; ``unit_norm`` as there.
+    """
     x, y = shapes[:, 0::4], shapes[:, 1::4]
     xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
     amp = xr * xr + xi * xi + yr * yr + yi * yi
     peak = amp.max(axis=1, initial=-np.inf)[:, None]
-    tilt = peak <= 1e-24
+    if unit_norm:
+        tilt = peak <= 1e-24
+    else:
+        tilt = peak <= 1e-24 * (np.linalg.norm(shapes, axis=1) ** 2)[:, None]
     if np.any(tilt):
         x = np.where(tilt, shapes[:, 3::4], x)
         y = np.where(tilt, -shapes[:, 2::4], y)
         xr, xi, yr, yi = x.real, x.imag, y.real, y.imag
         amp = xr * xr + xi * xi + yr * yr + yi * yi
         peak = amp.max(axis=1, initial=-np.inf)[:, None]
-    cross2 = 2.0 * (xr * yi - xi * yr)
+    cross2 = 2.0 * (xr * yi - xi * yr)  # 2 Im(conj(X) Y)
     significant = amp > (NEGLIGIBLE_AMPLITUDE**2) * peak
     limit = PLANAR_TOL * amp
     fwd = np.any(significant & (cross2 < -limit), axis=1)

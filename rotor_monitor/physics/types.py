@@ -12,6 +12,19 @@ from enum import Enum
 import numpy as np
 
 
+def value_of(cls: type, **fields: object) -> object:
+    """An instance of the frozen dataclass ``cls`` from all of its fields, given in field order.
+
+    The same object as ``cls(**fields)`` gives (same ``__dict__``, so equal and pickled to the same
+    bytes) without the generated frozen ``__init__``, which sets every field through
+    object.__setattr__: about three times faster, for the value objects built at every speed
+    sample (modes, bearing coefficients, monitoring states).
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 def frozen_array(values: object, dtype: type = float) -> np.ndarray:
     """Return a read-only copy of ``values`` as a numpy array."""
     array = np.array(values, dtype=dtype)
