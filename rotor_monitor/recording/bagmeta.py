@@ -146,7 +146,11 @@ def read_metadata(bag_dir: Path) -> dict | None:
     """The ``rosbag2_bagfile_information`` mapping of a bag directory, or None if absent/unreadable."""
     path = Path(bag_dir) / METADATA_FILE
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        if hasattr(yaml, "CSafeLoader"):  # libyaml's parser, same safe constructor: the same mapping, ~10x faster
+            data = yaml.load(text, Loader=yaml.CSafeLoader)
+        else:  # pragma: no cover - PyYAML built without libyaml
+            data = yaml.safe_load(text)
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
         return None
     if not isinstance(data, dict) or not isinstance(data.get("rosbag2_bagfile_information"), dict):

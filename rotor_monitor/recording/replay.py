@@ -22,12 +22,10 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from rotor_monitor import __version__
 from rotor_monitor.config import Config, load_config, parse_config_text
 from rotor_monitor.errors import RotorMonitorError
-from rotor_monitor.recording.bagmeta import METADATA_FILE, read_metadata
+from rotor_monitor.recording.bagmeta import read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
 from rotor_monitor.recording.session import (
@@ -55,9 +53,6 @@ SUMMARY_FILE = "replay_summary.txt"
 DISCOVERY_WAIT_S = 2.0  # --publish: wait this long at most for a first subscriber of the state topic
 WAIT_SUBSCRIBERS_TIMEOUT_S = 30.0  # --publish --wait-subscribers N: give up after this
 OUTPUT_FLUSH_INTERVAL_S = 3600.0  # the output bag's chunk flush / metadata.yaml rewrite interval (see _run)
-
-
-_HAS_LIBYAML = hasattr(yaml, "CSafeLoader")
 
 
 class ReplayError(RotorMonitorError):
@@ -163,20 +158,10 @@ class ReplaySummary:
 def bag_metadata(bag: Path) -> dict:
     """metadata.yaml's mapping of a bag directory ({} when absent, unreadable, or not a directory).
 
-    As bagmeta.read_metadata, parsed with libyaml's loader when PyYAML has it (the same mapping, in
-    a tenth of the time): the replay reads it once and hands it to the helpers below.
+    The replay reads it once and hands it to the helpers below.
     """
     bag = Path(bag)
-    if not bag.is_dir():
-        return {}
-    if not _HAS_LIBYAML:
-        return read_metadata(bag) or {}
-    try:
-        data = yaml.load((bag / METADATA_FILE).read_text(encoding="utf-8"), Loader=yaml.CSafeLoader)
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
-        return {}
-    info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
-    return info if isinstance(info, dict) else {}
+    return (read_metadata(bag) or {}) if bag.is_dir() else {}
 
 
 def _custom_data(bag: Path, metadata: dict | None) -> dict:
