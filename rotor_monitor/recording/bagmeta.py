@@ -6,6 +6,8 @@ Written by the recorder at session start, at each split, periodically and on clo
 
 from __future__ import annotations
 
+import copy
+import functools
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -68,13 +70,32 @@ def qos_profile_yaml(
     return yaml.safe_dump([profile], sort_keys=False, default_flow_style=False).strip()
 
 
+#: libyaml's emitter with PyYAML's safe representer when PyYAML has it (the same text, several
+#: times faster); the pure-Python one otherwise.
+_SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _safe_load(text: str) -> object:
+    """yaml.safe_load, by libyaml's parser when PyYAML has it (the same safe constructor, ~10x faster)."""
+    if hasattr(yaml, "CSafeLoader"):
+        return yaml.load(text, Loader=yaml.CSafeLoader)
+    return yaml.safe_load(text)  # pragma: no cover - PyYAML built without libyaml
+
+
 def parse_qos_yaml(text: str) -> list[dict]:
     """The list of QoS profiles in an offered_qos_profiles string ([] when empty or unreadable)."""
+    return copy.deepcopy(_qos_profiles(text))
+
+
+@functools.lru_cache(maxsize=256)
+def _qos_profiles(text: str) -> list[dict]:
+    """parse_qos_yaml, parsed once per text: the recorder renders the same few topics every second
+    (not to be changed by callers; parse_qos_yaml hands out copies)."""
     if not text or not text.strip():
         return []
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
+        value = _safe_load(text)
+    except (yaml.YAMLError, RecursionError, ValueError):
         return []
     return [p for p in value if isinstance(p, dict)] if isinstance(value, list) else []
 
@@ -107,7 +128,7 @@ def render_metadata(
                     "name": t.name,
                     "type": t.msgtype,
                     "serialization_format": t.serialization_format,
-                    "offered_qos_profiles": parse_qos_yaml(t.offered_qos),
+                    "offered_qos_profiles": _qos_profiles(t.offered_qos),
                     "type_description_hash": t.type_hash,
                 },
                 "message_count": int(count),
@@ -129,7 +150,9 @@ def render_metadata(
         "custom_data": dict(custom_data) if custom_data else None,
         "ros_distro": ROS_DISTRO,
     }
-    return yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False, default_flow_style=False)
+    return yaml.dump(
+        {"rosbag2_bagfile_information": info}, Dumper=_SAFE_DUMPER, sort_keys=False, default_flow_style=False
+    )
 
 
 def write_metadata(bag_dir: Path, text: str) -> None:
@@ -147,10 +170,7 @@ def read_metadata(bag_dir: Path) -> dict | None:
     path = Path(bag_dir) / METADATA_FILE
     try:
         text = path.read_text(encoding="utf-8")
-        if hasattr(yaml, "CSafeLoader"):  # libyaml's parser, same safe constructor: the same mapping, ~10x faster
-            data = yaml.load(text, Loader=yaml.CSafeLoader)
-        else:  # pragma: no cover - PyYAML built without libyaml
-            data = yaml.safe_load(text)
+        data = _safe_load(text)
     except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
         return None
     if not isinstance(data, dict) or not isinstance(data.get("rosbag2_bagfile_information"), dict):
