@@ -11,6 +11,8 @@ from rotor_monitor.errors import RotorMonitorError
 
 TYPES = {"float64": "std_msgs/msg/Float64", "jointstate": "sensor_msgs/msg/JointState"}
 DEFAULT_PROFILE = "0:0,10:150,20:150,30:0"
+#: A publish call held longer than this (s) by DDS shifts the schedule instead of a burst after it.
+PUBLISH_STALL_S = 0.05
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -78,26 +80,38 @@ def run(args: argparse.Namespace) -> int:
             depth=100,
             reliability=ReliabilityPolicy.RELIABLE if args.reliability == "reliable" else ReliabilityPolicy.BEST_EFFORT,
         )
+        # Published as CDR bytes from a template serialized once (rclpy's own serializer), with the
+        # stamp and the speed written in place: a 1 kHz publisher costing a fraction of a core leaves
+        # the machine to the node it stands in front of.
+        import struct
+
+        from rclpy.serialization import serialize_message
+
+        marker = 1.2345678901234567e-300  # a value no speed has: finds the speed's place in the CDR
         if args.type == "float64":
             from std_msgs.msg import Float64
 
             pub = node.create_publisher(Float64, args.topic, qos)
-            msg = Float64()
-
-            def publish(value: float) -> None:
-                msg.data = value
-                pub.publish(msg)
+            template = serialize_message(Float64(data=marker))
         else:
             from sensor_msgs.msg import JointState
 
             pub = node.create_publisher(JointState, args.topic, qos)
-            msg = JointState(name=[args.joint_name], position=[0.0], velocity=[0.0], effort=[0.0])
+            template = serialize_message(
+                JointState(name=[args.joint_name], position=[0.0], velocity=[marker], effort=[0.0])
+            )
+        little = template[1] == 1  # CDR encapsulation: 0x0001 little endian
+        f64 = struct.Struct("<d" if little else ">d")
+        stamp = struct.Struct("<iI" if little else ">iI")
+        offset = template.find(f64.pack(marker))
+        buffer = bytearray(template)
+        stamped = args.type != "float64"
 
-            def publish(value: float) -> None:
-                stamp_ns = time.time_ns()
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-                msg.velocity[0] = value
-                pub.publish(msg)
+        def publish(value: float) -> None:
+            if stamped:
+                stamp.pack_into(buffer, 4, *divmod(time.time_ns(), 1_000_000_000))
+            f64.pack_into(buffer, offset, value)
+            pub.publish(bytes(buffer))
 
         if args.wait_subscribers > 0:
             deadline = time.monotonic() + args.wait_timeout_s
@@ -113,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
         start = time.monotonic()
         published = 0
         late = 0
+        stalls = 0
         with contextlib.suppress(KeyboardInterrupt):
             for t_s, value in zip(times_s.tolist(), values):
                 if not rclpy.ok():
@@ -122,14 +137,22 @@ def run(args: argparse.Namespace) -> int:
                     time.sleep(delay)
                 elif delay < -0.01:
                     late += 1
+                before = time.monotonic()
                 publish(value)
+                blocked = time.monotonic() - before
+                if blocked > PUBLISH_STALL_S:
+                    # DDS held the call (Fast DDS opens a new reader's shared-memory port on the first
+                    # write and waits up to 1/3 s for it): go on from here instead of a catch-up burst.
+                    start += blocked
+                    stalls += 1
                 published += 1
         elapsed = time.monotonic() - start
         time.sleep(0.2)  # let the last samples leave before the participant goes away
         if not args.quiet:
             print(
                 f"published {published} samples on {pub.topic_name} in {elapsed:.2f} s "
-                f"({published / max(elapsed, 1e-9):.0f} Hz, {late} more than 10 ms late)",
+                f"({published / max(elapsed, 1e-9):.0f} Hz, {late} more than 10 ms late, "
+                f"{stalls} publish calls held by DDS for more than {PUBLISH_STALL_S * 1e3:.0f} ms)",
                 file=sys.stderr,
             )
         return 0
