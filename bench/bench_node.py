@@ -19,7 +19,9 @@ Usage: ``.venv/bin/python bench/bench_node.py [--seconds 60] [--rate-hz 1000] [-
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
 import os
 import shutil
 import signal
@@ -54,26 +56,27 @@ def listener(out_path: str, seconds: float) -> int:
     latencies: list[int] = []
     last_input: dict[str, str] = {}
 
-    def on_state(cdr: bytes, info: dict) -> None:
-        sec, nsec = _STAMP.unpack_from(cdr, 4)  # header.stamp right after the CDR header
-        latencies.append(info["source_timestamp"] - (sec * 1_000_000_000 + nsec))
-
-    def on_diag(msg: DiagnosticArray) -> None:
-        for status in msg.status:
-            if status.name.endswith("speed input"):
-                last_input.clear()
-                last_input.update({kv.key: kv.value for kv in status.values})
-
     # A deep reader queue: a listener starved for a moment by the busy machine must not lose states
     # the node did publish (the figures are about the node).
     deep = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-    node.create_subscription(RotorState, "/rotor_monitor/state", on_state, deep, raw=True)
-    node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos.DIAGNOSTICS)
+    states = node.create_subscription(RotorState, "/rotor_monitor/state", lambda *_: None, deep, raw=True)
+    diags = node.create_subscription(DiagnosticArray, "/diagnostics", lambda *_: None, qos.DIAGNOSTICS)
     print("LISTENER READY", file=sys.stderr, flush=True)
+    # Polled every 5 ms without an executor: the latency is the state's own DDS source timestamp, so
+    # when it is read does not matter, and the listener takes little of the 2 cores from the node.
     deadline = time.monotonic() + seconds
     try:
         while rclpy.ok() and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            while (taken := states.handle.take_message(RotorState, True)) is not None:
+                cdr, info = taken
+                sec, nsec = _STAMP.unpack_from(cdr, 4)  # header.stamp right after the CDR header
+                latencies.append(info["source_timestamp"] - (sec * 1_000_000_000 + nsec))
+            while (taken := diags.handle.take_message(DiagnosticArray, False)) is not None:
+                for status in taken[0].status:
+                    if status.name.endswith("speed input"):
+                        last_input.clear()
+                        last_input.update({kv.key: kv.value for kv in status.values})
+            time.sleep(0.005)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     Path(out_path).write_text(json.dumps({"latencies_ns": latencies, "input": last_input}))
@@ -105,7 +108,7 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, round(q / 100 * (len(ordered) - 1)))]
 
 
-def bench(seconds: float, rate_hz: float, executor: str) -> dict:
+def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") -> dict:
     import psutil
 
     env = {**os.environ, **DDS_ENV, "PYTHONUNBUFFERED": "1"}
@@ -130,7 +133,7 @@ def bench(seconds: float, rate_hz: float, executor: str) -> dict:
     try:
         baseline_ms = engine_baseline()
         node = start(
-            [PYTHON, "-c", CLI, "run", "--executor", executor, "--ros-args",
+            [PYTHON, "-c", CLI, "run", "--executor", executor, "--lookahead", lookahead, "--ros-args",
              "-p", "speed_type:=sensor_msgs/msg/JointState", "-p", "joint_name:=pump_shaft"],
             "node",
         )  # fmt: skip
@@ -147,15 +150,24 @@ def bench(seconds: float, rate_hz: float, executor: str) -> dict:
             "sim",
         )  # fmt: skip
         ps = psutil.Process(node.pid)
+        workers = ps.children(recursive=True)  # the engine's lookahead worker
         ps.cpu_percent(None)
         cpu_start = ps.cpu_times()
+        workers_start = [w.cpu_times() for w in workers]
         cpu: list[float] = []
         rss: list[int] = []
+        others = {"publisher": psutil.Process(sim.pid), "listener": psutil.Process(procs[1].pid)}
+        others_cpu: dict[str, float] = {}
         while sim.poll() is None:
             time.sleep(1.0)
             cpu.append(ps.cpu_percent(None))
             rss.append(ps.memory_info().rss)
+            for name, proc in others.items():
+                with contextlib.suppress(psutil.Error):
+                    times = proc.cpu_times()
+                    others_cpu[name] = times.user + times.system
         cpu_end = ps.cpu_times()
+        workers_end = [w.cpu_times() for w in workers]
         time.sleep(2.5)  # the last states and one more diagnostics report
         node.send_signal(signal.SIGINT)
         node_rc = node.wait(30)
@@ -170,11 +182,13 @@ def bench(seconds: float, rate_hz: float, executor: str) -> dict:
         lat_ms = [v / 1e6 for v in result["latencies_ns"]]
         node_input = result["input"]
         cpu_s = (cpu_end.user + cpu_end.system) - (cpu_start.user + cpu_start.system)
+        worker_s = sum((b.user + b.system) - (a.user + a.system) for a, b in zip(workers_start, workers_end))
         received = int(node_input.get("samples_received", -1))
         return {
             "seconds": seconds,
             "rate_hz": rate_hz,
             "executor": executor,
+            "lookahead": lookahead,
             "samples_published": published,
             "samples_received_by_node": received,
             "states_published": int(node_input.get("states_published", -1)),
@@ -188,6 +202,10 @@ def bench(seconds: float, rate_hz: float, executor: str) -> dict:
             "node_rss_end_mib": rss[-1] / 2**20 if rss else float("nan"),
             "node_rss_max_mib": max(rss) / 2**20 if rss else float("nan"),
             "node_cpu_ms_per_sample": cpu_s / max(received, 1) * 1e3,
+            "worker_cpu_ms_per_sample": worker_s / max(received, 1) * 1e3,
+            "workers": len(workers),
+            "publisher_cpu_ms_per_sample": others_cpu.get("publisher", math.nan) / max(published, 1) * 1e3,
+            "listener_cpu_ms_per_sample": others_cpu.get("listener", math.nan) / max(published, 1) * 1e3,
             "baseline_engine_ms_per_sample": baseline_ms,
             "node_exit_code": node_rc,
             "publisher_summary": sim_err.strip().splitlines()[-1] if sim_err.strip() else "",
@@ -202,7 +220,8 @@ def bench(seconds: float, rate_hz: float, executor: str) -> dict:
 
 def report(r: dict) -> None:
     drops = r["samples_published"] - r["states_received"]
-    print(f"bench_node: {r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}")
+    head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}, lookahead {r['lookahead']}"
+    print(f"bench_node: {head}")
     print(f"  publisher: {r['publisher_summary']}")
     print(
         f"  samples published {r['samples_published']}, received by the node {r['samples_received_by_node']}, "
@@ -218,10 +237,18 @@ def report(r: dict) -> None:
         f"sample; RSS {r['node_rss_start_mib']:.1f} MiB after 3 s -> {r['node_rss_end_mib']:.1f} MiB at the end "
         f"(max {r['node_rss_max_mib']:.1f})"
     )
-    ratio = r["node_cpu_ms_per_sample"] / r["baseline_engine_ms_per_sample"]
+    print(
+        f"  lookahead worker processes {r['workers']}: {r['worker_cpu_ms_per_sample']:.3f} ms CPU per sample; node and "
+        f"worker together {r['node_cpu_ms_per_sample'] + r['worker_cpu_ms_per_sample']:.3f} ms"
+    )
+    print(
+        f"  the other processes on the same 2 cores: publisher {r['publisher_cpu_ms_per_sample']:.3f} ms CPU per "
+        f"sample, listener {r['listener_cpu_ms_per_sample']:.3f} ms (both from their start, set-up included)"
+    )
+    ratio = (r["node_cpu_ms_per_sample"] + r["worker_cpu_ms_per_sample"]) / r["baseline_engine_ms_per_sample"]
     print(
         f"  baseline (same run): MonitorEngine.process alone {r['baseline_engine_ms_per_sample']:.3f} ms per sample; "
-        f"node CPU per sample / engine alone = {ratio:.2f}"
+        f"node and worker CPU per sample / engine alone = {ratio:.2f}"
     )
 
 
@@ -230,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--executor", choices=("fast", "single", "multi"), default="fast")
+    parser.add_argument("--lookahead", choices=("on", "off"), default="on", help="the node's --lookahead")
     parser.add_argument("--json", action="store_true", help="also print the figures as JSON")
     parser.add_argument("--listener", metavar="OUT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -242,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         script = 'mount -t tmpfs tmpfs /dev/shm && ip link set lo up && exec "$0" "$@"'
         cmd = ["unshare", "-n", "-m", "--propagation", "private", "bash", "-c", script, PYTHON, __file__]
         return subprocess.call([*cmd, *(argv if argv is not None else sys.argv[1:])], env={**os.environ, INSIDE: "1"})
-    result = bench(args.seconds, args.rate_hz, args.executor)
+    result = bench(args.seconds, args.rate_hz, args.executor, args.lookahead)
     report(result)
     if args.json:
         print(json.dumps(result))

@@ -37,6 +37,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument(
+        "--lookahead",
+        choices=("on", "off"),
+        default="on",
+        help=(
+            "on (default): a worker process solves the eigenvalues of queued speed samples ahead while the node"
+            " handles the current one (the same states, bit for bit); off: every sample solved in the node"
+        ),
+    )
+    parser.add_argument(
         "--list-parameters", action="store_true", help="print the node's parameters with defaults and exit"
     )
     parser.set_defaults(func=run)
@@ -86,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     nodes: list[RotorMonitorNode] = []
     try:
         for namespace in pumps or [None]:
-            nodes.append(RotorMonitorNode(namespace=namespace))
+            nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
         executor = make_executor(args.executor)
         for node in nodes:
             executor.add_node(node)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,7 +38,7 @@ from rotor_monitor.ros.params import (
     load_rotor_config,
     settings_from_values,
 )
-from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder
+from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder, SpeedSample
 from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
 NODE_NAME = "rotor_monitor"
@@ -58,6 +59,8 @@ class RotorMonitorNode(Node):
         namespace: the pump's namespace (None: from ``--ros-args -r __ns:=...`` or the root).
         node_name: the node's name (``rotor_monitor``).
         engine_factory: builds the engine from a Config (for tests; default MonitorEngine).
+        lookahead: give the engine a worker process that solves a backlog of samples ahead
+            (:mod:`rotor_monitor.engine.lookahead`; the states are the same bits either way).
     """
 
     def __init__(
@@ -68,6 +71,7 @@ class RotorMonitorNode(Node):
         context: Any = None,
         engine_factory: Any = MonitorEngine,
         cli_args: Sequence[str] | None = None,
+        lookahead: bool = True,
     ) -> None:
         super().__init__(
             node_name,
@@ -80,6 +84,11 @@ class RotorMonitorNode(Node):
         self._recorder: Any = None
         self._subscription: Any = None
         self._closed = False
+        self._lookahead = lookahead
+        self.engine: Any = None
+        self._queue: deque[tuple[bytes, dict, SpeedSample | DecodeError]] = deque()
+        self._queue_requested = 0  # the first this many of _queue were handed to solve_ahead
+        self._queue_budget = 0
         try:
             self._setup(engine_factory)
         except BaseException:
@@ -95,7 +104,8 @@ class RotorMonitorNode(Node):
         settings = settings_from_values(values, config, self.get_namespace())
         engine = engine_factory(settings.config)
         self.settings: NodeSettings = settings
-        self.engine: MonitorEngine = engine
+        self.engine = engine
+        self._start_lookahead(engine)
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
         self._set_bad_hold(settings)
         self._frame_id = settings.frame_id
@@ -148,6 +158,13 @@ class RotorMonitorNode(Node):
             f"monitoring {settings.config.rotor.name} on {self.speed_topic} ({settings.speed_type}, "
             f"{settings.speed_unit}); watched critical speeds: {crit or 'none in range'}"
         )
+
+    def _start_lookahead(self, engine: Any) -> None:
+        if not self._lookahead or not hasattr(engine, "start_lookahead"):
+            return
+        why = engine.start_lookahead()
+        if why:
+            self.get_logger().warning(f"solving every sample inline (no lookahead worker: {why})")
 
     def _set_bad_hold(self, settings: NodeSettings) -> None:
         """Speed input stays WARN this long after a bad sample (at least one diagnostics period)."""
@@ -255,7 +272,66 @@ class RotorMonitorNode(Node):
         return self._subscription
 
     def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
-        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many."""
+        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many.
+
+        With the engine's lookahead worker this is a pipeline: every sample taken is handed to the
+        worker at once (:meth:`MonitorEngine.solve_ahead`), and while the engine waits for one
+        result, samples that arrive meanwhile are taken and handed on too; so LAPACK for the next
+        samples runs in the worker while this process does the rest for the current one.
+        """
+        engine = self.engine
+        if not getattr(engine, "lookahead_alive", False):
+            return self._drain_inline(limit)
+        queue = self._queue
+        queue.clear()
+        self._queue_requested = 0
+        self._queue_budget = limit
+        self._take_more()
+        done = 0
+        engine.on_wait = self._take_more
+        try:
+            while queue:
+                cdr, info, sample = queue.popleft()
+                self._queue_requested = max(self._queue_requested - 1, 0)
+                self._on_sample(cdr, info, sample)
+                done += 1
+                if not queue:
+                    self._take_more()
+        finally:
+            engine.on_wait = None
+            queue.clear()
+        return done
+
+    def _take_more(self) -> None:
+        """Take what waits in the subscription (within the drain's budget), decode it, hand it ahead."""
+        sub = self._subscription
+        queue = self._queue
+        taken_any = False
+        while self._queue_budget > 0 and sub is not None:
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+            except Exception:  # destroyed while shutting down: the executor takes over again
+                break
+            if taken is None:
+                break
+            self._queue_budget -= 1
+            queue.append((taken[0], taken[1], self._decoder.decode(taken[0])))
+            taken_any = True
+        if not taken_any or len(queue) <= self._queue_requested:
+            return
+        samples = [
+            (sample.stamp_ns or info.get("source_timestamp", 0), sample.speed_rad_s)
+            for _, info, sample in queue
+            if not isinstance(sample, DecodeError)
+        ]
+        requested = self._queue_requested
+        skip = sum(1 for _, _, sample in list(queue)[:requested] if not isinstance(sample, DecodeError))
+        with contextlib.suppress(Exception):  # only ever a speed-up: never in the way of a sample
+            self.engine.solve_ahead(samples, skip=skip)
+        self._queue_requested = len(queue)
+
+    def _drain_inline(self, limit: int) -> int:
         sub = self._subscription
         done = 0
         while done < limit and sub is not None:
@@ -271,8 +347,8 @@ class RotorMonitorNode(Node):
             sub = self._subscription
         return done
 
-    def _on_sample(self, cdr: bytes, info: dict) -> None:
-        """One speed sample: decode, record raw, process, publish. Never raises."""
+    def _on_sample(self, cdr: bytes, info: dict, sample: SpeedSample | DecodeError | None = None) -> None:
+        """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
         self._received += 1
         seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
         if seq > 0:
@@ -283,7 +359,8 @@ class RotorMonitorNode(Node):
                 self._lost += gap
             self._last_seq = seq
         try:
-            sample = self._decoder.decode(cdr)
+            if sample is None:
+                sample = self._decoder.decode(cdr)
             stamp_ns = info["source_timestamp"] if isinstance(info, dict) else 0
             recorder = self._recorder
             if recorder is not None:
@@ -536,7 +613,10 @@ class RotorMonitorNode(Node):
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
         self._set_bad_hold(settings)
         if rebuild:
-            self.engine = engine
+            old, self.engine = self.engine, engine
+            with contextlib.suppress(Exception):
+                old.close()
+            self._start_lookahead(engine)
             self._last_state = None
             self.publish_campbell()
             self.get_logger().info(f"config changed ({settings.config_sha256[:12]}): engine rebuilt")
@@ -561,6 +641,9 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):  # shutting down anyway
                 self.destroy_subscription(self._subscription)
             self._subscription = None
+        with contextlib.suppress(Exception):  # the lookahead worker ends with its pipe anyway
+            if self.engine is not None and hasattr(self.engine, "close"):
+                self.engine.close()
         if self._recorder is not None:
             status = self._recorder.close()
             self._recorder = None

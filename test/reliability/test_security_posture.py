@@ -3,7 +3,8 @@
 - No code is executed from configs or bags: no eval/exec/compile, no pickle/marshal/shelve, and
   every YAML load is a safe one (yaml.safe_load or a SafeLoader subclass).
 - No network beyond DDS: no socket, http, urllib, ftplib, smtplib, xmlrpc; subprocess only in the
-  demo (which starts the node and the simulator by argument list, never through a shell).
+  demo (which starts the node and the simulator by argument list, never through a shell) and in the
+  engine's lookahead (which starts ``python -m rotor_monitor.engine.lookahead``, talking over its pipes).
 - Dynamic imports only of names built from constants or of ``<pkg>.msg`` message modules.
 """
 
@@ -25,7 +26,10 @@ FORBIDDEN_MODULES = {
 }  # fmt: skip
 UNSAFE_YAML = {"load", "load_all", "full_load", "full_load_all", "unsafe_load", "unsafe_load_all"}
 SAFE_LOADERS = {"SafeLoader", "CSafeLoader"}
-SUBPROCESS_OK = {"demo.py"}  # starts rotor-monitor run / simulate and unshare, argument lists only
+SUBPROCESS_OK = {
+    "demo.py",  # starts rotor-monitor run / simulate and unshare, argument lists only
+    "engine/lookahead.py",  # starts its own worker module with sys.executable, stdin/stdout pipes only
+}
 DYNAMIC_IMPORT_OK = {
     ("cli/__init__.py", "rotor_monitor.cli."),  # a module of the COMMANDS tuple
     ("ros/msgdict.py", ".msg"),  # <pkg>.msg of a message type name
