@@ -87,8 +87,9 @@ class RotorMonitorNode(Node):
         self._lookahead = lookahead
         self.engine: Any = None
         self._queue: deque[tuple[bytes, dict, SpeedSample | DecodeError]] = deque()
-        self._queue_requested = 0  # the first this many of _queue were handed to solve_ahead
+        self._queue_requested = 0  # the first this many of _queue were handed on (or are solved inline)
         self._queue_budget = 0
+        self._in_wait = False
         try:
             self._setup(engine_factory)
         except BaseException:
@@ -274,9 +275,10 @@ class RotorMonitorNode(Node):
     def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
         """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many.
 
-        With the engine's lookahead worker this is a pipeline: every sample taken is handed to the
-        worker at once (:meth:`MonitorEngine.solve_ahead`), and while the engine waits for one
-        result, samples that arrive meanwhile are taken and handed on too; so LAPACK for the next
+        With the engine's lookahead worker this is a pipeline: the first sample is solved here at
+        once, every sample queued behind it is handed to the worker as it is taken
+        (:meth:`MonitorEngine.solve_ahead`), and while the engine waits for a result, samples that
+        arrive meanwhile are taken and handed on too; so after a busy moment LAPACK for the next
         samples runs in the worker while this process does the rest for the current one.
         """
         engine = self.engine
@@ -288,7 +290,7 @@ class RotorMonitorNode(Node):
         self._queue_budget = limit
         self._take_more()
         done = 0
-        engine.on_wait = self._take_more
+        engine.on_wait = self._take_more_in_wait
         try:
             while queue:
                 cdr, info, sample = queue.popleft()
@@ -320,6 +322,12 @@ class RotorMonitorNode(Node):
             taken_any = True
         if not taken_any or len(queue) <= self._queue_requested:
             return
+        if self._queue_requested == 0 and not self._in_wait:
+            # The first sample of a drain is solved here straight away: with no backlog, a hand-over
+            # to the worker would only add its latency. Those behind it go to the worker.
+            self._queue_requested = 1
+            if len(queue) == 1:
+                return
         samples = [
             (sample.stamp_ns or info.get("source_timestamp", 0), sample.speed_rad_s)
             for _, info, sample in queue
@@ -330,6 +338,14 @@ class RotorMonitorNode(Node):
         with contextlib.suppress(Exception):  # only ever a speed-up: never in the way of a sample
             self.engine.solve_ahead(samples, skip=skip)
         self._queue_requested = len(queue)
+
+    def _take_more_in_wait(self) -> None:
+        """_take_more while the engine waits for the worker: everything taken then goes to the worker."""
+        self._in_wait = True
+        try:
+            self._take_more()
+        finally:
+            self._in_wait = False
 
     def _drain_inline(self, limit: int) -> int:
         sub = self._subscription
