@@ -82,6 +82,7 @@ class Lookahead:
             _write_all(self._out, _U64.pack(len(text)) + text)
             self._check_ready()
             os.set_blocking(self._in, False)
+            os.set_blocking(self._out, False)
             self._probe(solve, probe_speeds)
         except BaseException:
             self.close()
@@ -137,10 +138,7 @@ class Lookahead:
             return 0
         first = self._next_seq
         frame = b"R" + _REQUEST.pack(len(todo), first) + np.asarray(todo, dtype="<f8").tobytes()
-        try:
-            _write_all(self._out, frame)
-        except OSError:
-            self._die()
+        if not self._send(frame):
             return 0
         counts = self._pending_speeds
         for k, speed in enumerate(todo):
@@ -189,15 +187,25 @@ class Lookahead:
         if result is None:
             self.misses += 1
             if self._pending and self.alive:  # the caller solves this one: the worker moves past it
-                try:
-                    os.write(self._out, b"C" + _U64.pack(seq))
-                except BlockingIOError:
-                    pass
-                except OSError:
-                    self._die()
+                self._send(b"C" + _U64.pack(seq))
         else:
             self.hits += 1
         return result
+
+    def _send(self, frame: bytes) -> bool:
+        """Write a whole frame to the worker; while its pipe is full, read its results meanwhile (so
+        neither side can wait on the other for ever). False if the worker is gone."""
+        view = memoryview(frame)
+        while view and self.alive:
+            try:
+                view = view[os.write(self._out, view) :]
+            except BlockingIOError:
+                readable, _, _ = select.select([self._in], [self._out], [], 1.0)
+                if readable:
+                    self._pump()
+            except OSError:
+                self._die()
+        return self.alive
 
     def _pump(self) -> None:
         """Read every result the worker has written so far; keep those still wanted."""

@@ -103,6 +103,15 @@ def proc_stats(pid: int) -> ProcStats:
     return ProcStats(rss, fds, cpu_s, threads)
 
 
+def child_pids(pid: int) -> list[int]:
+    """The direct children of a process (the node's lookahead worker), from /proc."""
+    out: list[int] = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{tid}/children") as f:
+            out.extend(int(c) for c in f.read().split())
+    return out
+
+
 def script(name: str) -> list[str]:
     return [PYTHON, str(HERE / name)]
 

@@ -66,12 +66,16 @@ def run(can_unshare, tmp_path_factory):
         assert gen_a.wait(120) == 0, gen_a.tail()
         time.sleep(1.0)
         samples: list[tuple[float, nk.ProcStats]] = []
+        worker_samples: list[tuple[float, nk.ProcStats]] = []  # the node's lookahead worker
+        workers = nk.child_pids(pid)
         stop = threading.Event()
 
         def sampler() -> None:
             while not stop.is_set():
                 try:
                     samples.append((time.monotonic(), nk.proc_stats(pid)))
+                    if workers:
+                        worker_samples.append((time.monotonic(), nk.proc_stats(workers[0])))
                 except OSError:
                     return
                 stop.wait(1.0)
@@ -96,6 +100,7 @@ def run(can_unshare, tmp_path_factory):
             "gen_a": json.loads((work / "gen_a.json").read_text()),
             "gen_b": json.loads((work / "gen_b.json").read_text()),
             "samples": samples,
+            "worker_samples": worker_samples,
             "t_start": t_start,
             "bag": bags[0],
             "node_err": node.stderr,
@@ -153,9 +158,12 @@ def test_load_figures(run):
     latency = [s[0] - pub_of[k] for k, s in soak]  # publication -> state received by the listener
     thirds = [_percentiles_ms(latency[i * len(latency) // 3 : (i + 1) * len(latency) // 3]) for i in range(3)]
     samples = run["samples"]
-    cpu = [
-        (b.cpu_s - a.cpu_s) / (tb - ta) * 100 for (ta, a), (tb, b) in itertools.pairwise(samples) if tb > ta
-    ]  # fmt: skip
+
+    def cpu_pct(series: list) -> list[float]:
+        return [(b.cpu_s - a.cpu_s) / (tb - ta) * 100 for (ta, a), (tb, b) in itertools.pairwise(series) if tb > ta]
+
+    cpu = cpu_pct(samples)
+    worker_cpu = cpu_pct(run["worker_samples"])
     RESULTS.update({
         "soak_s": SOAK_S,
         "rate_hz": paced["rate_hz"],
@@ -169,6 +177,8 @@ def test_load_figures(run):
         "latency_ms": _percentiles_ms(latency),
         "latency_thirds_ms": thirds,
         "cpu_median_pct": statistics.median(cpu) if cpu else float("nan"),
+        "worker_cpu_median_pct": statistics.median(worker_cpu) if worker_cpu else float("nan"),
+        "worker_rss_mib": [s.rss_bytes / 2**20 for _, s in run["worker_samples"]],
         "rss_mib": [s.rss_bytes / 2**20 for _, s in samples],
         "fds": [s.fds for _, s in samples],
         "threads": [s.threads for _, s in samples],
