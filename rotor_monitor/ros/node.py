@@ -90,6 +90,7 @@ class RotorMonitorNode(Node):
         self._queue_requested = 0  # the first this many of _queue were handed on (or are solved inline)
         self._queue_budget = 0
         self._in_wait = False
+        self._lookahead_stopped_logged = False
         try:
             self._setup(engine_factory)
         except BaseException:
@@ -564,6 +565,12 @@ class RotorMonitorNode(Node):
         }
         for kind, count in sorted({**rejections, **self._decode_errors}.items()):
             values[f"bad_{kind}"] = count
+        ahead = engine.lookahead_counts() if hasattr(engine, "lookahead_counts") else {}
+        values["lookahead_worker"] = ("running" if ahead.get("alive") else "stopped") if ahead else "off"
+        values["samples_solved_ahead"] = ahead.get("hits", 0)
+        if ahead and not ahead.get("alive") and not self._lookahead_stopped_logged:
+            self._lookahead_stopped_logged = True
+            self.get_logger().warning("the lookahead worker stopped: solving every sample in the node from now on")
         if self.settings.speed_type != FLOAT64:
             values["joint_name"] = self.settings.joint_name
         statuses.append(self._status(Concern.SPEED_INPUT, level, message, hw, values))
@@ -633,6 +640,7 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):
                 old.close()
             self._start_lookahead(engine)
+            self._lookahead_stopped_logged = False
             self._last_state = None
             self.publish_campbell()
             self.get_logger().info(f"config changed ({settings.config_sha256[:12]}): engine rebuilt")

@@ -226,3 +226,21 @@ def test_bag_size_as_predicted(run):
     RESULTS["bag_predicted_bytes"] = predicted
     RESULTS["bag_bytes_per_sample"] = actual / received
     assert abs(actual - predicted) / predicted < 0.05, (actual, predicted)
+
+
+def test_states_under_load_are_the_engine_s_own(run, tmp_path):
+    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog);
+    replaying the recorded bag through a fresh engine, every sample inline, gives the same RotorState
+    and Alert messages, in the same order: the worker changed no bit."""
+    from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
+
+    values = _last_input(run)
+    assert values["lookahead_worker"] == "running", values
+    assert int(values["samples_solved_ahead"]) > 0, values
+    out = tmp_path / "replayed"
+    replay(run["bag"], output=out, progress=False)
+    diffs = compare_with_recorded(run["bag"], out)
+    for msgtype in (ROTOR_STATE, ALERT):
+        recorded, replayed, first = diffs[msgtype]
+        assert recorded > 0 or msgtype == ALERT
+        assert (recorded, first) == (replayed, -1), (msgtype, diffs[msgtype])
