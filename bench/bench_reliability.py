@@ -126,7 +126,8 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
         if results:
             extra = ""
             if kind == "SIGKILL" and faults.get("SIGKILL lost s"):
-                extra = f"; lost at the kill: max {max(faults['SIGKILL lost s']):.2f} s (limit 1 s)"
+                worst = max(faults["SIGKILL lost s"])
+                extra = f"; processed but not in the bag: at most the last {worst:.2f} s (limit 1 s)"
             rows.append(("faults", label, f"{sum(results)}/{len(results)} trials survived{extra}",
                          "ok" if all(results) else "FAILED"))  # fmt: skip
     checks = (

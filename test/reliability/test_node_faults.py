@@ -135,11 +135,14 @@ def _recorded(trial: Trial, bag: Path) -> list[int]:
     must = [index.get(v, -1) for t, v in trial.processed if t < trial.kill_wall_ns - 1_000_000_000]
     missing = sorted(set(must) - set(got))
     assert not missing, f"{len(missing)} samples processed before the last second missing (first {missing[:3]})"
-    last_recorded = [t for t, v in trial.processed if got and index.get(v, -1) == got[-1]]
-    if last_recorded:
-        RESULTS.setdefault(f"{signal.Signals(trial.sig).name} lost s", []).append(
-            (trial.kill_wall_ns - last_recorded[0]) / 1e9
-        )
+    # What was lost: the samples the node processed (their states reached the listener) that are not
+    # in the bag; the figure is how long before the signal the first of them was processed (0 if none).
+    # (Not the time since the last recorded sample: that also counts moments the node processed nothing.)
+    recorded = set(got)
+    unrecorded = [t for t, v in trial.processed if index.get(v, -1) not in recorded]
+    RESULTS.setdefault(f"{signal.Signals(trial.sig).name} lost s", []).append(
+        (trial.kill_wall_ns - min(unrecorded)) / 1e9 if unrecorded else 0.0
+    )
     return got
 
 
@@ -157,7 +160,7 @@ def _check_sigkill_bag(trial: Trial) -> str:
     got = _recorded(trial, bag)
     assert counts.get(f"/lane{trial.lane}/rotor_monitor/state", 0) >= len(got) - TRIAL_RATE_HZ
     lost = RESULTS.get("SIGKILL lost s", [float("nan")])[-1]
-    return f"{bag.name}: {len(got)} samples; the node's last {lost:.2f} s before the kill not in the bag"
+    return f"{bag.name}: {len(got)} samples; processed but not in the bag: the last {lost:.2f} s before the kill"
 
 
 def _check_complete_bag(trial: Trial) -> str:
