@@ -81,7 +81,7 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                      f"{load['paced_published']} in, {load['paced_states']} states out, {load['paced_lost']} lost "
                      f"({100 * load['paced_lost'] / load['paced_published']:.1f} %)",
                      "held" if held else "NOT HELD (nothing may be lost at 1 kHz)"))  # fmt: skip
-        rows.append(("load", "latency publication -> state received",
+        rows.append(("load", "latency sample published -> state published",
                      f"p50 {lat['p50']:.1f} ms, p99 {lat['p99']:.1f} ms, max {lat['max']:.0f} ms", ""))  # fmt: skip
         thirds = load["latency_thirds_ms"]
         growth = thirds[2]["p50"] / thirds[0]["p50"] if thirds[0]["p50"] > 0 else float("nan")

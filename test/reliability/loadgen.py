@@ -57,7 +57,19 @@ def main() -> int:
             return 1
         time.sleep(0.01)
     time.sleep(0.3)  # let discovery settle on both sides
-    msg = Float64()
+    # CDR bytes of std_msgs/Float64 (little endian), the value written in place: a 1 kHz publisher
+    # costing little CPU leaves the 2 cores to the node under test.
+    import struct
+
+    from rclpy.serialization import serialize_message
+
+    buffer = bytearray(serialize_message(Float64(data=0.0)))
+    assert len(buffer) == 12 and buffer[1] == 1, bytes(buffer)
+    f64 = struct.Struct("<d")
+
+    def publish(value: float) -> None:
+        f64.pack_into(buffer, 4, value)
+        pub.publish(bytes(buffer))
 
     def value(k: int) -> float:
         return args.constant + k * 1e-10 if args.constant is not None else speed_of(k, args.period)
@@ -78,8 +90,7 @@ def main() -> int:
                 time.sleep(delay)
             elif delay < -0.01:
                 late += 1
-            msg.data = value(k)
-            pub.publish(msg)
+            publish(value(k))
             times.append(time.time_ns())
             k += 1
         phases.append({"kind": "paced", "first": first, "last": k - 1, "late": late,
@@ -88,8 +99,7 @@ def main() -> int:
         time.sleep(args.pause_s)
         first, start = k, time.monotonic()
         for _ in range(args.burst):
-            msg.data = value(k)
-            pub.publish(msg)
+            publish(value(k))
             times.append(time.time_ns())
             k += 1
         elapsed = time.monotonic() - start

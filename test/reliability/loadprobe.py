@@ -1,9 +1,11 @@
 """Light listener of one node: raw RotorState (receive time, stamp, speed), alerts, diagnostics.
 
-Raw subscriptions and no decoding in the callback, so the listener keeps up with the node at any
-rate. Alerts subscribe transient-local (a dashboard). At SIGINT/SIGTERM (or --seconds) writes
-``--out`` (JSON): states as [recv_ns, stamp_ns, speed_raw_rad_s], alerts as dicts with the
-publisher's GID, and every diagnostics status of the node (name, level, message, values).
+Raw subscriptions, taken every 2 ms without an executor round per message and decoded at the end,
+so the listener keeps up with the node at any rate and takes little of the machine from it. Alerts
+subscribe transient-local (a dashboard). At SIGINT/SIGTERM (or --seconds) writes ``--out`` (JSON):
+states as [published_ns, stamp_ns, speed_raw_rad_s] (published_ns: the state's DDS source timestamp,
+the node's wall clock when it published), alerts as dicts with the writer's sequence number, and
+every diagnostics status of the node (name, level, message, values).
 Prints ``LOADPROBE READY`` on stderr once all subscriptions matched (or at once with --no-wait).
 """
 
@@ -53,7 +55,7 @@ def main() -> int:
     reliable = {"history": HistoryPolicy.KEEP_LAST, "reliability": ReliabilityPolicy.RELIABLE}
 
     def on_state(cdr: bytes, info: dict) -> None:
-        raw_states.append((time.time_ns(), cdr))
+        raw_states.append((int(info.get("source_timestamp") or time.time_ns()), cdr))
         if args.stream_states:
             print(f"S {raw_states[-1][0]} {rotor_state_stamp_and_speed(cdr)[1]!r}", flush=True)
 
@@ -84,14 +86,21 @@ def main() -> int:
     ready = args.no_wait
     if ready:
         print("LOADPROBE READY", file=sys.stderr, flush=True)
+    handlers = [(sub, handler) for sub, handler in zip(subs, [*([on_state] if not args.no_states else []),
+                                                             on_alert, on_diag])]  # fmt: skip
+
+    def take_all() -> None:
+        for sub, handler in handlers:
+            while (taken := sub.handle.take_message(sub.msg_type, True)) is not None:
+                handler(*taken)
+
     while not stop["now"] and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
+        take_all()
         if not ready and all(s.get_publisher_count() > 0 for s in subs):
             ready = True
             print("LOADPROBE READY", file=sys.stderr, flush=True)
-    # Drain what already arrived, then decode (outside the hot path).
-    for _ in range(200):
-        rclpy.spin_once(node, timeout_sec=0.0)
+        time.sleep(0.002)
+    take_all()  # what already arrived; then decode (outside the hot path)
     states = []
     for recv, cdr in raw_states:
         stamp, speed = rotor_state_stamp_and_speed(cdr)

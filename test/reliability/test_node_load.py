@@ -155,7 +155,7 @@ def test_load_figures(run):
     soak = [(k, s) for k, s in zip(ks, states) if paced["first"] <= k <= paced["last"]]
     in_burst = [k for k in ks if burst["first"] <= k <= burst["last"]]
     n_paced = paced["last"] - paced["first"] + 1
-    latency = [s[0] - pub_of[k] for k, s in soak]  # publication -> state received by the listener
+    latency = [s[0] - pub_of[k] for k, s in soak]  # sample publication -> state publication by the node
     thirds = [_percentiles_ms(latency[i * len(latency) // 3 : (i + 1) * len(latency) // 3]) for i in range(3)]
     samples = run["samples"]
 
