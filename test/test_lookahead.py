@@ -184,3 +184,42 @@ def test_an_engine_pickles_and_copies_without_its_worker(config) -> None:
         assert pickle.loads(pickle.dumps(engine)).process(NS, 150.0).model_applies
     finally:
         engine.close()
+
+
+def test_the_worker_ends_when_its_parent_is_killed(tmp_path) -> None:
+    """SIGKILL of the process that started the worker (the node) closes the pipe: the worker exits."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import sys, time\n"
+        "from rotor_monitor.config import default_config_path, load_config\n"
+        "from rotor_monitor.engine.engine import MonitorEngine\n"
+        "engine = MonitorEngine(load_config(default_config_path()))\n"
+        "assert engine.start_lookahead() == ''\n"
+        "print(engine._lookahead._proc.pid, flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        worker = int(parent.stdout.readline())
+        os.kill(worker, 0)  # alive
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(10)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            try:
+                os.kill(worker, 0)
+            except ProcessLookupError:
+                return
+            with open(f"/proc/{worker}/stat") as f:  # a zombie waiting for init counts as ended
+                if f.read().rsplit(")", 1)[1].split()[0] == "Z":
+                    return
+            time.sleep(0.05)
+        raise AssertionError(f"worker {worker} still running 20 s after its parent was killed")
+    finally:
+        if parent.poll() is None:
+            parent.kill()
