@@ -527,6 +527,8 @@ class MonitorEngine:
             return "the config has no source text to build the worker's model from"
         low, high = self.config.analysis.speed_range_rad_s
         probes = [s for s in np.linspace(low, high, 5).tolist() if s >= self.min_model_speed_rad_s and s > 0.0]
+        if not probes:
+            return "no speed of the analysis range where the model applies, to check the worker's bits at"
         try:
             self._lookahead = Lookahead(text, lambda s: eigenvalues_at(self.model, s), probes)
         except (OSError, ValueError, RotorMonitorError, LookaheadError) as exc:

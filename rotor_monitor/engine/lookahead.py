@@ -368,4 +368,7 @@ if __name__ == "__main__":
 
     # Ctrl-C reaches the whole process group: the parent shuts down and closes the pipe, which ends this.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    sys.exit(serve(sys.stdin.fileno(), sys.stdout.fileno()))
+    # The results go to the pipe the parent reads; anything printed by accident goes to stderr instead.
+    results_fd = os.dup(sys.stdout.fileno())
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    sys.exit(serve(sys.stdin.fileno(), results_fd))

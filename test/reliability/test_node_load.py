@@ -237,6 +237,8 @@ def test_states_under_load_are_the_engine_s_own(run, tmp_path):
     values = _last_input(run)
     assert values["lookahead_worker"] == "running", values
     assert int(values["samples_solved_ahead"]) > 0, values
+    if SOAK_S > 120:
+        pytest.skip("a soak's bag takes a quarter of an hour to replay: checked on CI's 60 s run")
     out = tmp_path / "replayed"
     replay(run["bag"], output=out, progress=False)
     diffs = compare_with_recorded(run["bag"], out)
