@@ -37,12 +37,14 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
     while context.ok():
         now = time.monotonic()
         if now >= next_round:
-            executor.spin_once(timeout_sec=0.0)
+            if not _spin_once(executor, context, 0.0):
+                return
             next_round = time.monotonic() + executor_period_s
             continue
         subs = tuple(s for s in (n.speed_subscription for n in nodes) if s is not None)
         if not subs:
-            executor.spin_once(timeout_sec=max(next_round - now, 0.0))
+            if not _spin_once(executor, context, max(next_round - now, 0.0)):
+                return
             continue
         if subs != wait_subs:
             wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, context.handle)
@@ -69,3 +71,15 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
             sub = node.speed_subscription
             if sub is not None and sub.handle.pointer in ready:
                 node.drain_speed(DRAIN_PER_WAKE)
+
+
+def _spin_once(executor: Any, context: Any, timeout_s: float) -> bool:
+    """One executor round; False when the context was shut down meanwhile (SIGINT/SIGTERM between the
+    loop's check and the round: rclpy then raises from its wait set), re-raising anything else."""
+    try:
+        executor.spin_once(timeout_sec=timeout_s)
+    except Exception:
+        if not context.ok():
+            return False
+        raise
+    return True

@@ -280,3 +280,42 @@ def test_joint_state_fast_path_equals_rclpy_on_random_messages():
     for cut in range(len(cdr)):
         result = decoder.decode(cdr[:cut])
         assert isinstance(result, (DecodeError, SpeedSample))
+
+
+def test_spin_fast_returns_when_the_context_is_shut_down_during_a_round():
+    """SIGINT/SIGTERM can shut the context down between spin_fast's check and the executor's round,
+    which then raises from its wait set (seen once in CI: exit 1 instead of 0). A real context and
+    executor; the round shuts the context down itself and then raises as rclpy's wait set does, so the
+    race happens every time."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from rotor_monitor.ros.spin import spin_fast
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    rounds = []
+
+    def round_after_shutdown(timeout_sec=None):
+        rounds.append(timeout_sec)
+        rclpy.shutdown(context=context)
+        raise RuntimeError("failed to initialize wait set: the given context is not valid")
+
+    executor.spin_once = round_after_shutdown
+    spin_fast(executor, [])  # returns, does not raise
+    assert rounds == [0.0] and not context.ok()
+    # Anything else raised while the context is fine still propagates.
+    context2 = rclpy.Context()
+    rclpy.init(context=context2)
+    executor2 = SingleThreadedExecutor(context=context2)
+
+    def broken_round(timeout_sec=None):
+        raise ValueError("a bug")
+
+    executor2.spin_once = broken_round
+    try:
+        with pytest.raises(ValueError, match="a bug"):
+            spin_fast(executor2, [])
+    finally:
+        rclpy.shutdown(context=context2)
