@@ -82,6 +82,11 @@ def _filter_step(previous: float | None, raw: float, gap: int | None, restart: b
     return previous + alpha * (raw - previous)
 
 
+def _filter_restarts(stale: bool, gap: int | None, timeout_ns: int) -> bool:
+    """The filter starts afresh at the first sample, after a stale spell, and after a gap that makes one."""
+    return stale or gap is None or gap > timeout_ns
+
+
 def _rpm(speed_rad_s: float) -> float:
     return speed_rad_s * 60.0 / (2.0 * math.pi)
 
@@ -498,9 +503,9 @@ class MonitorEngine:
         events: list[Alert] = []
         gap = None if self._last_stamp_ns is None else stamp - self._last_stamp_ns
         timeout_ns = int(self._mon.stale_timeout_s * NS)
+        restart = _filter_restarts(self._stale, gap, timeout_ns)
         if gap is not None and gap > timeout_ns and not self._stale:
             events.extend(self._set_stale(self._last_stamp_ns + timeout_ns))  # type: ignore[operator]
-        restart = self._stale or gap is None
         if self._stale:
             events.extend(self._clear_stale(stamp))
         self._last_stamp_ns = stamp
@@ -541,17 +546,16 @@ class MonitorEngine:
         last, filtered, stale = self._last_stamp_ns, self._filtered, self._stale
         timeout_ns = int(self._mon.stale_timeout_s * NS)
         tau = self._mon.speed_filter_time_constant_s
-        low = self.min_model_speed_rad_s
         out = []
         for k, (stamp_ns, speed) in enumerate(samples):
             if self._validate(stamp_ns, speed, last) is not None:
                 continue
             stamp = int(stamp_ns)
             gap = None if last is None else stamp - last
-            restart = stale or gap is None or gap > timeout_ns
+            restart = _filter_restarts(stale, gap, timeout_ns)
             stale, last = False, stamp
             filtered = _filter_step(filtered, float(speed), gap, restart, tau)
-            if filtered >= low and filtered > 0.0:
+            if self._solves_at(filtered):
                 out.append((k, filtered))
         return out
 
@@ -590,6 +594,10 @@ class MonitorEngine:
         state["_lookahead"] = None
         state["on_wait"] = None
         return state
+
+    def _solves_at(self, speed: float) -> bool:
+        """Whether a sample at this (filtered) speed gets the model solved: above slow roll, forward."""
+        return speed >= self.min_model_speed_rad_s and speed > 0.0
 
     def check_stale(self, now_ns: int) -> tuple[Alert, ...]:
         """Raise STALE if no sample arrived for the stale timeout before ``now_ns`` (same time base)."""
@@ -641,7 +649,7 @@ class MonitorEngine:
                 Level.WARN,
                 f"reverse rotation at {speed:.1f} rad/s ({_rpm(speed):.0f} rpm): check valve / driven backwards?",
             )
-        elif speed < self.min_model_speed_rad_s or speed <= 0.0:
+        elif not self._solves_at(speed):
             if abs(speed) <= mon.reverse_rotation_threshold_rad_s:
                 note = "standstill"
             else:
@@ -711,7 +719,7 @@ class MonitorEngine:
             ahead = self._lookahead
             roots = ahead.take(speed, idle=self.on_wait) if ahead is not None else None
             if roots is None:
-                roots = _eigvals(self.model.state_matrix(speed, coefficients))
+                roots = eigenvalues_at(self.model, speed, coefficients)
             inherited = _inherit_labels(speed, roots, ref)
             if inherited is not None:
                 self._labels = inherited[1]

@@ -307,17 +307,9 @@ class RotorMonitorNode(Node):
 
     def _take_more(self) -> None:
         """Take what waits in the subscription (within the drain's budget), decode it, hand it ahead."""
-        sub = self._subscription
         queue = self._queue
         taken_any = False
-        while self._queue_budget > 0 and sub is not None:
-            try:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-            except Exception:  # destroyed while shutting down: the executor takes over again
-                break
-            if taken is None:
-                break
+        while self._queue_budget > 0 and (taken := self._take_one()) is not None:
             self._queue_budget -= 1
             queue.append((taken[0], taken[1], self._decoder.decode(taken[0])))
             taken_any = True
@@ -329,14 +321,14 @@ class RotorMonitorNode(Node):
             self._queue_requested = 1
             if len(queue) == 1:
                 return
-        samples = [
-            (sample.stamp_ns or info.get("source_timestamp", 0), sample.speed_rad_s)
-            for _, info, sample in queue
-            if not isinstance(sample, DecodeError)
-        ]
         requested = self._queue_requested
         skip = sum(1 for _, _, sample in list(queue)[:requested] if not isinstance(sample, DecodeError))
         with contextlib.suppress(Exception):  # only ever a speed-up: never in the way of a sample
+            samples = [
+                (_engine_stamp(sample, info), sample.speed_rad_s)
+                for _, info, sample in queue
+                if not isinstance(sample, DecodeError)
+            ]
             self.engine.solve_ahead(samples, skip=skip)
         self._queue_requested = len(queue)
 
@@ -349,20 +341,22 @@ class RotorMonitorNode(Node):
             self._in_wait = False
 
     def _drain_inline(self, limit: int) -> int:
-        sub = self._subscription
         done = 0
-        while done < limit and sub is not None:
-            try:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-            except Exception:  # destroyed while shutting down: the executor takes over again
-                break
-            if taken is None:
-                break
+        while done < limit and (taken := self._take_one()) is not None:
             self._on_sample(taken[0], taken[1])
             done += 1
-            sub = self._subscription
         return done
+
+    def _take_one(self) -> tuple[bytes, dict] | None:
+        """The next raw speed sample and its info from the subscription, or None (empty, or closed)."""
+        sub = self._subscription
+        if sub is None:
+            return None
+        try:
+            with sub.handle:
+                return sub.handle.take_message(sub.msg_type, True)
+        except Exception:  # destroyed while shutting down: the executor takes over again
+            return None
 
     def _on_sample(self, cdr: bytes, info: dict, sample: SpeedSample | DecodeError | None = None) -> None:
         """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
@@ -378,7 +372,6 @@ class RotorMonitorNode(Node):
         try:
             if sample is None:
                 sample = self._decoder.decode(cdr)
-            stamp_ns = info["source_timestamp"] if isinstance(info, dict) else 0
             recorder = self._recorder
             if recorder is not None:
                 # log time = reception; publish time = the stamp the engine uses, so replay reproduces it
@@ -386,15 +379,13 @@ class RotorMonitorNode(Node):
                     self.speed_topic,
                     info.get("received_timestamp", 0) or time.time_ns(),
                     cdr,
-                    publish_time_ns=stamp_ns,
+                    publish_time_ns=_source_stamp(info),
                 )
             if isinstance(sample, DecodeError):
                 self._decode_errors[sample.kind] = self._decode_errors.get(sample.kind, 0) + 1
                 self._bad_sample(sample.reason)
                 return
-            if sample.stamp_ns:
-                stamp_ns = sample.stamp_ns
-            result = self.engine.process(stamp_ns, sample.speed_rad_s)
+            result = self.engine.process(_engine_stamp(sample, info), sample.speed_rad_s)
             if not isinstance(result, MonitorState):
                 self._bad_sample(f"{result.kind}: {result.reason}")
                 return
@@ -674,3 +665,13 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):  # logging may be gone at interpreter exit
                 self.get_logger().info(f"recording finished: {status.path} ({status.message})")
         self.destroy_node()
+
+
+def _source_stamp(info: object) -> int:
+    """The sample's DDS source timestamp (ns; 0 without one)."""
+    return info["source_timestamp"] if isinstance(info, dict) else 0
+
+
+def _engine_stamp(sample: SpeedSample, info: object) -> int:
+    """The stamp the engine uses for a sample: JointState's header stamp, else the DDS source timestamp."""
+    return sample.stamp_ns or _source_stamp(info)
