@@ -319,3 +319,13 @@ def test_spin_fast_returns_when_the_context_is_shut_down_during_a_round():
             spin_fast(executor2, [])
     finally:
         rclpy.shutdown(context=context2)
+
+
+def test_run_rejects_a_bad_lookahead_value(capsys):
+    """``rotor-monitor run --lookahead`` takes on or off; anything else stops before rclpy starts."""
+    from rotor_monitor.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--lookahead", "maybe"])
+    assert exc.value.code == 2
+    assert "--lookahead: invalid choice: 'maybe'" in capsys.readouterr().err
