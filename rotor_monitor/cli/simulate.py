@@ -46,7 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=0,
         metavar="N",
-        help="wait until N subscribers have matched before starting (default 0: start at once)",
+        help="wait until N subscribers have matched, and their side of discovery has settled, before starting "
+        "(default 0: start at once)",
     )
     parser.add_argument("--wait-timeout-s", type=float, default=30.0, help="give up waiting after this (s)")
     parser.add_argument("--quiet", action="store_true", help="print no summary")
@@ -70,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
     import rclpy
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from rotor_monitor.ros.qos import DISCOVERY_SETTLE_S
 
     rclpy.init(args=["rotor-monitor", *args.ros_args])
     node = None
@@ -124,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
                     )
                     return 1
                 time.sleep(0.01)
+            time.sleep(DISCOVERY_SETTLE_S)  # the subscribers' side of the match (see qos.py)
         start = time.monotonic()
         published = 0
         late = 0

@@ -345,7 +345,7 @@ class Publisher:
             self.close()
             raise ReplayError(f"--publish: fewer than {wanted} subscribers of {topics['state']} after "
                               f"{WAIT_SUBSCRIBERS_TIMEOUT_S:g} s")  # fmt: skip
-        time.sleep(0.1 if self.pubs["state"].get_subscription_count() else 0.0)
+        time.sleep(qos.DISCOVERY_SETTLE_S if self.pubs["state"].get_subscription_count() else 0.0)
 
     def publish(self, kind: str, msg_or_cdr: object) -> None:
         self.pubs[kind].publish(msg_or_cdr)

@@ -19,6 +19,12 @@ SPEED_INPUT = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 
+# Discovery is not symmetric: a writer can count a reader as matched before that reader has matched
+# the writer, and a best-effort reader drops what arrives in between (seen here: the reader's match
+# up to 0.7 ms after the writer's on an idle machine, more on a busy one). A publisher that waited
+# for its subscribers waits this much longer before its first sample.
+DISCOVERY_SETTLE_S = 0.3
+
 # ~/state: one message per accepted sample.
 STATE = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

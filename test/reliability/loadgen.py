@@ -39,6 +39,8 @@ def main() -> int:
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
 
+    from rotor_monitor.ros.qos import DISCOVERY_SETTLE_S
+
     stop = {"now": False}
 
     def on_signal(signum: int, frame: object) -> None:
@@ -56,7 +58,7 @@ def main() -> int:
             print("LOADGEN TIMEOUT: no subscriber", file=sys.stderr, flush=True)
             return 1
         time.sleep(0.01)
-    time.sleep(0.3)  # let discovery settle on both sides
+    time.sleep(DISCOVERY_SETTLE_S)  # let discovery settle on both sides
     # CDR bytes of std_msgs/Float64 (little endian), the value written in place: a 1 kHz publisher
     # costing little CPU leaves the 2 cores to the node under test.
     import struct

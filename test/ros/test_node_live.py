@@ -425,7 +425,8 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path, executor):
                 if channel.topic == "/p2/speed":
                     speeds.append(struct.unpack_from("<d", message.data, 4)[0])
     assert len(list(Path(tmp_path).glob("*/metadata.yaml"))) == 2
-    assert counts.get("/p2/speed") == 51 and counts.get("/p2/rotor_monitor/state") == 51, (counts, proc.tail())
+    ends = (speeds[:2], speeds[-2:])
+    assert counts.get("/p2/speed") == 51 and counts.get("/p2/rotor_monitor/state") == 51, (counts, ends, proc.tail())
     assert speeds == pytest.approx([100.0 + 10.0 * k / 50 for k in range(51)], rel=1e-12)
     assert counts.get("/p1/rotor_monitor/campbell") == 1 and counts.get("/p2/rotor_monitor/campbell") == 1, counts
     assert counts.get("/p1/speed", 0) == 0
