@@ -122,6 +122,7 @@ class RotorMonitorNode(Node):
         self._received_at_last_diag = 0
         self._bad_at_last_diag = 0
         self._last_diag_ns = time.monotonic_ns()
+        self._started_mono_ns = self._last_diag_ns
         self._states_published = 0
         self._alerts_published = 0
         self._last_state: MonitorState | None = None
@@ -535,7 +536,15 @@ class RotorMonitorNode(Node):
             text = f"{lost_recent} speed samples lost since the last report (the node falls behind the input rate)"
             message = text if message == "OK" else f"{message}; {text}"
         if self._received == 0 and level == Level.OK:
-            message = "no speed sample received yet"
+            # Never sampled: STALE (no data) once the stale timeout has passed since start, as after
+            # a silence, so a dashboard does not show OK for a pump nobody is watching. Diagnostics
+            # only: the engine's alerts stay those of the samples, which a replay reproduces.
+            silent_s = (now_wall - self._started_mono_ns) / 1e9
+            if silent_s > self.settings.config.monitor.stale_timeout_s:
+                level = Level.STALE
+                message = f"no speed sample received in {silent_s:.0f} s since start"
+            else:
+                message = "no speed sample received yet"
         values = {
             "topic": self.speed_topic,
             "type": self.settings.speed_type,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import signal
 import struct
 from pathlib import Path
@@ -318,6 +319,10 @@ def test_namespace_remap_params_file_jointstate_rpm(ns, node_b):
     probe = ns.probe(
         "/pump2/rotor_monitor/state=rotor_monitor_msgs/msg/RotorState", DIAG, name="probe_pump2"
     )
+    # Node B has had no sample since it started (longer than its 1 s stale timeout): STALE, saying so.
+    never = probe.wait_for(r'"level": 3, "name": "pump2/rotor_monitor: speed input", "message": "([^"]*)"', 20,
+                           stream="stdout")  # fmt: skip
+    assert re.fullmatch(r"no speed sample received in \d+ s since start", never.group(1)), never.group(1)
     sim = ns.rotor_monitor(
         "simulate", "--type", "jointstate", "--joint-name", "pump_shaft", "--unit", "rpm",
         "--topic", "/plant/pump2/shaft_speed", "--profile", "0:120,1:130", "--rate-hz", "50",
@@ -344,6 +349,8 @@ def test_namespace_remap_params_file_jointstate_rpm(ns, node_b):
     diags = messages(probe, "/diagnostics")
     mine = statuses(diags, "pump2/rotor_monitor: speed input")
     assert mine and {s["hardware_id"] for s in mine} == {"pump2"}
+    assert "since start" in mine[0]["message"] and mine[0]["level"] == 3
+    assert any(s["level"] < 3 for s in mine) and "since start" not in mine[-1]["message"]  # samples came
     values = kv(mine[-1])
     assert values["topic"] == "/plant/pump2/shaft_speed" and values["unit"] == "rpm"
     assert values["joint_name"] == "pump_shaft" and values["bad_joint_missing"] == "1"
