@@ -59,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[float, ...] | None):
     """(result, config) for the configured rotor."""
-    from rotor_monitor.physics.rotor import RotorModel
+    from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 
     cfg = load_config_arg(config_path)
     if speeds is None:
@@ -68,8 +68,9 @@ def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[fl
     speeds = np.unique(np.asarray(speeds, dtype=float))  # a comma list may come in any order
     if orders is None:
         orders = cfg.analysis.critical_speed_orders
-    model = RotorModel.from_config(cfg.rotor)
-    result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=model.iter_solve)
+    with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
+        model = RotorModel.from_config(cfg.rotor)
+        result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=model.iter_solve)
     return result, cfg
 
 

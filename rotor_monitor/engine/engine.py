@@ -35,7 +35,7 @@ from rotor_monitor.engine.state import (
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.modal import modes_from_roots
-from rotor_monitor.physics.rotor import RotorModel
+from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl, value_of
 
 NS = 1_000_000_000
@@ -359,7 +359,7 @@ class MonitorEngine:
         self._mon = mon
         low, high = config.analysis.speed_range_rad_s
         self.max_speed_rad_s = mon.max_speed_rad_s if mon.max_speed_rad_s is not None else 2.0 * high
-        try:
+        with unsolvable_as_error(repr(config.source_path or config.rotor.name)):
             self.model = model if model is not None else RotorModel.from_config(config.rotor)
             self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
             orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
@@ -372,14 +372,6 @@ class MonitorEngine:
                 solve_many=self.model.iter_solve,
             )
             self.instability_onset_rad_s = self._onset_near_range(high)
-        except RotorMonitorError:
-            raise
-        except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
-            # Values the loader accepts can still be absurd together (a 1e300 m bearing): say so.
-            raise ModelNotApplicable(
-                f"the rotor model of {config.source_path or config.rotor.name!r} cannot be solved "
-                f"({type(exc).__name__}: {exc}); check the magnitudes of the rotor's values"
-            ) from None
         self.watched_criticals = self._watch(self.campbell.critical_speeds, mon)
         self._where = tuple(  # how alerts name each watched critical
             f"{w.label} critical {w.critical.speed_rad_s:.1f} rad/s ({_rpm(w.critical.speed_rad_s):.0f} rpm, branch"

@@ -21,15 +21,38 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 from typing import Protocol
 
 import numpy as np
 import scipy.linalg
 
-from rotor_monitor.errors import ConfigError, ModelNotApplicable
+from rotor_monitor.errors import ConfigError, ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics.elements import DiscElement, ShaftElement
 from rotor_monitor.physics.modal import ClassifiedStack, classify, classify_stack, solutions_of_stack
 from rotor_monitor.physics.types import BearingCoefficients, ModalSolution
+
+
+@contextmanager
+def unsolvable_as_error(what: str) -> Iterator[None]:
+    """Numeric failures while solving a model the loader accepted, as one clear ModelNotApplicable.
+
+    Values that pass the loader one by one can still be absurd together (a 1e300 Pa s oil gives
+    bearing coefficients that overflow the state matrix, which LAPACK refuses): every command that
+    builds and solves a model says so in one line instead of a traceback (and without numpy's
+    overflow warnings before it: LAPACK's refusal of the non-finite matrix is the error).
+    """
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            yield
+    except RotorMonitorError:
+        raise
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        raise ModelNotApplicable(
+            f"the rotor model of {what} cannot be solved ({type(exc).__name__}: {exc}); "
+            "check the magnitudes of the rotor's values"
+        ) from None
+
 
 DOF_PER_NODE = 4
 #: Worker threads of :meth:`RotorModel.iter_solve` (stacked eig releases the GIL; 1 = serial).

@@ -13,11 +13,12 @@ from __future__ import annotations
 import copy
 import math
 import os
+import warnings
 from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from rotor_monitor.config import Config, default_config_path, load_config, parse_config_text, safe_load
@@ -303,6 +304,7 @@ SCALED_KEYS = (
     ),
     st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=1, max_size=5),
 )
+@example(scalings=[(("rotor", "bearings", 0, "viscosity_pa_s"), 1e300)], speeds=[0.0])  # overflowed the state matrix
 def test_extreme_but_valid_configs_build_an_engine_or_say_why(scalings: list, speeds: list) -> None:
     """A config the loader accepts with extreme physical values: an engine, or a RotorMonitorError."""
     from rotor_monitor.engine.engine import MonitorEngine
@@ -323,7 +325,9 @@ def test_extreme_but_valid_configs_build_an_engine_or_say_why(scalings: list, sp
     if isinstance(result, ConfigError):
         return
     try:
-        engine = MonitorEngine(result)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # no numpy overflow noise before the error
+            engine = MonitorEngine(result)
     except RotorMonitorError:
         return
     for k, speed in enumerate([*speeds, 150.0]):
@@ -366,3 +370,22 @@ def test_absurd_magnitudes_found_by_the_fuzzer_give_clear_errors() -> None:
         tree["monitor"][key] = 1e300  # became int(inf) ns inside MonitorEngine.process
         error = outcome(yaml.safe_dump(tree))
         assert isinstance(error, ConfigError) and error.path == f"monitor.{key}"
+
+
+def test_cli_campbell_of_an_unsolvable_rotor_is_one_line(tmp_path: Path, capsys) -> None:
+    """rotor-monitor campbell builds its own model: absurd magnitudes the loader accepts (a 1e300 Pa s
+    oil, from the fuzzer) gave numpy's overflow warning and a LinAlgError trace; now one line, exit 2."""
+    from rotor_monitor.cli import main
+
+    tree = copy.deepcopy(DEFAULT_TREE)
+    tree["rotor"]["bearings"][0]["viscosity_pa_s"] *= 1e300
+    path = tmp_path / "thick_oil.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        code = main(["campbell", str(path), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.startswith("rotor-monitor campbell: error: the rotor model of ") and "cannot be solved" in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
