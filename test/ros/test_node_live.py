@@ -349,8 +349,12 @@ def test_namespace_remap_params_file_jointstate_rpm(ns, node_b):
     diags = messages(probe, "/diagnostics")
     mine = statuses(diags, "pump2/rotor_monitor: speed input")
     assert mine and {s["hardware_id"] for s in mine} == {"pump2"}
-    assert "since start" in mine[0]["message"] and mine[0]["level"] == 3
-    assert any(s["level"] < 3 for s in mine) and "since start" not in mine[-1]["message"]  # samples came
+    # Before its first sample the last status said STALE since start; none after it does.
+    before = [s for s in mine if kv(s)["samples_received"] == "0"]
+    after = [s for s in mine if kv(s)["samples_received"] != "0"]
+    assert before and before[-1]["level"] == 3 and "since start" in before[-1]["message"], before
+    assert after and all("since start" not in s["message"] for s in after), after
+    assert any(s["level"] < 3 for s in after), "samples came: not STALE throughout"
     values = kv(mine[-1])
     assert values["topic"] == "/plant/pump2/shaft_speed" and values["unit"] == "rpm"
     assert values["joint_name"] == "pump_shaft" and values["bad_joint_missing"] == "1"
