@@ -111,11 +111,18 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                          f"({load['bag_bytes_per_sample']:.0f} B/sample)",
                          "as predicted" if abs(actual / predicted - 1) < 0.05 else "OFF"))  # fmt: skip
     faults = figures.get("test_node_faults.RESULTS", {})
-    if "restarted node got no sample" in faults:
-        misses = faults["restarted node got no sample"]
-        which = ", ".join(map(str, misses))
-        rows.append(("faults", "restarted node got no sample from the running publisher (10 s)",
-                     f"{len(misses)} times (trials {which}); restarted again", "OPEN ISSUE"))  # fmt: skip
+    restart = figures.get("test_node_restart.RESULTS", {})
+    if restart:
+        worst = restart["first_sample_max_s"]
+        rows.append(("faults", f"restarted node (SIGKILL) beside a 1 kHz publisher, {restart['restarts']} times: "
+                     "first sample after 'monitoring ... on'",
+                     f"median {restart['first_sample_median_s']:.3f} s, max {worst:.3f} s",
+                     "at once" if worst <= 2.0 else "SLOW"))  # fmt: skip
+    if faults.get("restarted node: first state after ready s"):
+        delays = faults["restarted node: first state after ready s"]
+        verdict = "at once" if max(delays) <= 2.0 else "SLOW"
+        rows.append(("faults", "kill trials, 50 Hz: restarted node's first state at the listener after ready",
+                     f"max {max(delays):.2f} s of {len(delays)}", verdict))  # fmt: skip
     if faults.get("disk test samples lost before the node"):
         lost = faults["disk test samples lost before the node"]
         rows.append(("messages lost", "disk tests, 100 Hz (of 800 each)", ", ".join(map(str, lost)),

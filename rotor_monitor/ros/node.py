@@ -38,11 +38,17 @@ from rotor_monitor.ros.params import (
     load_rotor_config,
     settings_from_values,
 )
+from rotor_monitor.ros.shm_ports import avoid_stale_ports
 from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder, SpeedSample
 from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
 NODE_NAME = "rotor_monitor"
 STALE_CHECK_PERIOD_S = 0.1
+# A speed publisher matched this long with no sample since (re)subscribing: recreate the subscription
+# (doubling the wait each time up to RESUBSCRIBE_MAX_S). Wall clock, in the ROS plumbing only: the
+# engine never sees it. See _watch_speed_input.
+RESUBSCRIBE_AFTER_S = 1.0
+RESUBSCRIBE_MAX_S = 30.0
 DRAIN_LIMIT = 50  # queued speed samples handled per callback before timers get their turn
 STATUS_TITLES = {
     Concern.PROXIMITY: "critical speed proximity",
@@ -73,14 +79,22 @@ class RotorMonitorNode(Node):
         cli_args: Sequence[str] | None = None,
         lookahead: bool = True,
     ) -> None:
-        super().__init__(
-            node_name,
-            namespace=namespace,
-            context=context,
-            cli_args=list(cli_args) if cli_args is not None else None,
-            allow_undeclared_parameters=False,
-            automatically_declare_parameters_from_overrides=False,
-        )
+        # The first node of a context creates its DDS participant: keep it off shared-memory ports that
+        # a live publisher still holds for a reader that died (a SIGKILLed predecessor of this node).
+        with avoid_stale_ports() as avoided:
+            super().__init__(
+                node_name,
+                namespace=namespace,
+                context=context,
+                cli_args=list(cli_args) if cli_args is not None else None,
+                allow_undeclared_parameters=False,
+                automatically_declare_parameters_from_overrides=False,
+            )
+        if avoided.names:
+            self.get_logger().info(
+                "kept the DDS participant off shared-memory ports a live peer still holds for a dead reader: "
+                + ", ".join(avoided.names)
+            )
         self._recorder: Any = None
         self._subscription: Any = None
         self._closed = False
@@ -130,6 +144,13 @@ class RotorMonitorNode(Node):
         self._last_seq = 0
         self._lost = 0
         self._lost_at_last_diag = 0
+        # Speed subscription watch (wall clock, plumbing only): see _watch_speed_input.
+        self._resubscribed = 0
+        self._received_at_subscribe = 0
+        self._matched_since_ns: int | None = None
+        self._resubscribe_after_s = RESUBSCRIBE_AFTER_S
+        self._resubscribe_note = ""
+        self._monitoring_mono_ns = 0
 
         if settings.recording.enabled:
             self._recorder = self._start_recorder(settings)
@@ -138,16 +159,14 @@ class RotorMonitorNode(Node):
         self._alert_pub = self.create_publisher(AlertMsg, "~/alerts", qos.ALERTS)
         self._campbell_pub = self.create_publisher(CampbellDiagram, "~/campbell", qos.CAMPBELL)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
-        speed_cls = Float64 if settings.speed_type == FLOAT64 else JointState
-        self._subscription = self.create_subscription(
-            speed_cls, settings.speed_topic, self._on_speed, qos.SPEED_INPUT, raw=True
-        )
+        self._subscription = self._subscribe_speed()
         self.speed_topic = self._subscription.topic_name
         if self._recorder is not None:
             self._register_recorded_topics()
 
         self._diag_timer = self.create_timer(settings.diagnostics_period_s, self.publish_diagnostics)
         self._stale_timer = self.create_timer(STALE_CHECK_PERIOD_S, self._check_stale)
+        self._watch_timer = self.create_timer(RESUBSCRIBE_AFTER_S / 4, self._watch_speed_input)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.publish_campbell()
@@ -161,6 +180,60 @@ class RotorMonitorNode(Node):
             f"monitoring {settings.config.rotor.name} on {self.speed_topic} ({settings.speed_type}, "
             f"{settings.speed_unit}); watched critical speeds: {crit or 'none in range'}"
         )
+        self._monitoring_mono_ns = time.monotonic_ns()
+
+    def _subscribe_speed(self) -> Any:
+        speed_cls = Float64 if self.settings.speed_type == FLOAT64 else JointState
+        return self.create_subscription(speed_cls, self.settings.speed_topic, self._on_speed, qos.SPEED_INPUT, raw=True)
+
+    def _watch_speed_input(self) -> None:
+        """Recreate the speed subscription when a publisher is matched but nothing arrives.
+
+        A reader can be matched while the writer sends nowhere useful (a writer that has not matched
+        this reader yet, lost discovery). Only while no sample has come since (re)subscribing; the
+        wait doubles each time (a publisher that is merely silent costs a resubscription now and then).
+        Counted as ``subscription_recreated`` on the speed-input status. Wall clock here only: the
+        engine's states and alerts come from the samples alone.
+        """
+        sub = self._subscription
+        if sub is None or self._closed:
+            return
+        if self._received > self._received_at_subscribe:
+            self._matched_since_ns = None
+            self._resubscribe_after_s = RESUBSCRIBE_AFTER_S
+            self._resubscribe_note = ""
+            return
+        try:
+            matched = sub.get_publisher_count() > 0
+        except Exception:  # destroyed meanwhile (shutdown)
+            return
+        now = time.monotonic_ns()
+        if not matched:
+            self._matched_since_ns = None
+            return
+        if self._matched_since_ns is None:
+            self._matched_since_ns = now
+            return
+        silent_s = (now - self._matched_since_ns) / 1e9
+        if silent_s < self._resubscribe_after_s:
+            return
+        try:
+            self.destroy_subscription(sub)
+            self._subscription = None
+            self._subscription = self._subscribe_speed()
+        except Exception as exc:
+            self.get_logger().error(f"recreating the speed subscription failed: {exc!r}", throttle_duration_sec=5.0)
+            return
+        self._resubscribed += 1
+        self._received_at_subscribe = self._received
+        self._matched_since_ns = None
+        self._resubscribe_note = (
+            f"speed publisher matched but no sample for {silent_s:.1f} s: "
+            f"subscription recreated ({self._resubscribed} in all)"
+        )
+        self.get_logger().warning(self._resubscribe_note)
+        self._resubscribe_after_s = min(self._resubscribe_after_s * 2.0, RESUBSCRIBE_MAX_S)
+        self.publish_diagnostics()
 
     def _start_lookahead(self, engine: Any) -> None:
         if not self._lookahead or not hasattr(engine, "start_lookahead"):
@@ -362,6 +435,9 @@ class RotorMonitorNode(Node):
     def _on_sample(self, cdr: bytes, info: dict, sample: SpeedSample | DecodeError | None = None) -> None:
         """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
         self._received += 1
+        if self._received == 1 and self._monitoring_mono_ns:
+            after_s = (time.monotonic_ns() - self._monitoring_mono_ns) / 1e9
+            self.get_logger().info(f"first speed sample {after_s:.3f} s after monitoring started")
         seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
         if seq > 0:
             # Gaps in the publisher's sequence numbers: samples lost before they reached this node
@@ -545,6 +621,8 @@ class RotorMonitorNode(Node):
                 message = f"no speed sample received in {silent_s:.0f} s since start"
             else:
                 message = "no speed sample received yet"
+        if self._resubscribe_note:
+            message = self._resubscribe_note if message == "OK" else f"{message}; {self._resubscribe_note}"
         values = {
             "topic": self.speed_topic,
             "type": self.settings.speed_type,
@@ -562,6 +640,7 @@ class RotorMonitorNode(Node):
                 else float("nan")
             ),
             "last_bad_reason": self._last_bad_reason,
+            "subscription_recreated": self._resubscribed,
         }
         for kind, count in sorted({**rejections, **self._decode_errors}.items()):
             values[f"bad_{kind}"] = count

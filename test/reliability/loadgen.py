@@ -2,8 +2,9 @@
 
 Phases: ``--rate-hz R --seconds S`` paced (sleep to the schedule), then ``--burst N`` samples as fast
 as the publisher can send. ``--forever`` keeps the paced phase going until SIGINT/SIGTERM. Waits for
-``--wait-subscribers`` first. At exit writes ``--log`` (JSON: per phase first/last index, wall times,
-and the publication wall time of every sample in ns) and prints ``LOADGEN DONE n`` on stderr.
+``--wait-subscribers`` first (and, with ``--hold-until FILE``, stays matched but silent until FILE
+exists). At exit writes ``--log`` (JSON: per phase first/last index, wall times, and the
+publication wall time of every sample in ns) and prints ``LOADGEN DONE n`` on stderr.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ def main() -> int:
     parser.add_argument("--period", type=int, default=PERIOD_SAMPLES)
     parser.add_argument("--constant", type=float, default=None, help="publish this speed (+ k * 1e-10) instead")
     parser.add_argument("--wait-subscribers", type=int, default=1)
+    parser.add_argument("--hold-until", type=Path, default=None,
+                        help="a matched but silent publisher: publish nothing until this file exists")  # fmt: skip
     parser.add_argument("--log", type=Path, default=None)
     args = parser.parse_args()
 
@@ -59,6 +62,10 @@ def main() -> int:
             return 1
         time.sleep(0.01)
     time.sleep(DISCOVERY_SETTLE_S)  # let discovery settle on both sides
+    if args.hold_until is not None:
+        print("LOADGEN HOLDING", file=sys.stderr, flush=True)
+        while not args.hold_until.exists() and not stop["now"]:
+            time.sleep(0.01)
     # CDR bytes of std_msgs/Float64 (little endian), the value written in place: a 1 kHz publisher
     # costing little CPU leaves the 2 cores to the node under test.
     import struct

@@ -13,7 +13,6 @@ import itertools
 import json
 import os
 import random
-import shutil
 import signal
 import subprocess
 import threading
@@ -78,38 +77,37 @@ def _lane_states(probe) -> list[tuple[int, float]]:
     return out
 
 
-NO_SAMPLE_S = 10.0  # a restarted node that sees no sample in this long is counted and restarted
+# A restarted node gets samples from the running publisher at once (test_node_restart.py times it);
+# this long without its first state at the listener is a failure, not a retry.
+FIRST_STATE_S = 30.0
 
 
-def _start_and_wait_for_samples(ns: RosNamespace, trial: Trial, probe, attempt: int):
+def _start_and_wait_for_samples(ns: RosNamespace, trial: Trial, probe):
     name = f"lane{trial.lane}"
     params = {"recording.enabled": True, "recording.folder": str(trial.folder)}
     before = len(_lane_states(probe))
-    node = ns.rotor_monitor(*nk.node_args(name, topic=trial.topic, params=params),
-                            name=f"node_t{trial.index:02d}_{attempt}")  # fmt: skip
+    node = ns.rotor_monitor(*nk.node_args(name, topic=trial.topic, params=params), name=f"node_t{trial.index:02d}")
     node.wait_for(r"monitoring \S+ on", 90)
     trial.ready_wall_ns = time.time_ns()
-    deadline = time.monotonic() + NO_SAMPLE_S
+    deadline = time.monotonic() + FIRST_STATE_S
     while time.monotonic() < deadline:
-        if any(t >= trial.ready_wall_ns for t, _ in _lane_states(probe)[before:]):
-            return node, before  # it matched the running publisher and processes samples
+        firsts = [t for t, _ in _lane_states(probe)[before:] if t >= trial.ready_wall_ns]
+        if firsts:  # it matched the running publisher and processes samples
+            RESULTS.setdefault("restarted node: first state after ready s", []).append(
+                (firsts[0] - trial.ready_wall_ns) / 1e9
+            )
+            return node, before
         assert node.alive(), node.tail()
         time.sleep(0.02)
     node.kill()
-    RESULTS.setdefault("restarted node got no sample", []).append(trial.index)
-    shutil.rmtree(trial.folder, ignore_errors=True)
-    return None, before
+    raise AssertionError(f"the restarted node got no sample within {FIRST_STATE_S:g} s of 'monitoring ... on'")
 
 
 def _run_trial(ns: RosNamespace, trial: Trial, probe, rng: random.Random) -> None:
     """One node of the lane (same name each time): record, wait for its first state, signal at random."""
     node = None
     try:
-        for attempt in range(3):
-            node, before = _start_and_wait_for_samples(ns, trial, probe, attempt)
-            if node is not None:
-                break
-        assert node is not None, f"three restarted nodes got no sample within {NO_SAMPLE_S:g} s"
+        node, before = _start_and_wait_for_samples(ns, trial, probe)
         time.sleep(rng.uniform(0.3, 2.5))  # a random moment of the recording
         trial.kill_wall_ns = time.time_ns()
         node.popen.send_signal(trial.sig)

@@ -1,0 +1,196 @@
+"""A restarted node is never blind (issue 13, item 6): real processes, real DDS, one RosNamespace.
+
+Fast DDS's shared-memory transport gives a reader restarted after SIGKILL its predecessor's port
+numbers; a publisher that was sending to the dead reader keeps writing into the removed segment
+until its port watchdog notices (rotor_monitor/ros/shm_ports.py says how this was found). The node
+keeps its participant off such ports (``avoid_stale_ports``) and, as a safety net, recreates its
+speed subscription when a publisher is matched but nothing arrives (``_watch_speed_input``).
+
+Restarts are cheap: test/reliability/nodefork.py forks each node from a process that imported rclpy
+and the node once, the rotor config has few Campbell points, the lookahead is off, and every node is
+killed with SIGKILL (the real fault). The node logs how long after "monitoring ... on" its first
+speed sample came; that is the figure here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import statistics
+import time
+from pathlib import Path
+
+import pytest
+
+from test.reliability import nodekit as nk
+from test.ros.harness import RosNamespace
+
+pytestmark = [pytest.mark.live, pytest.mark.timeout(300)]
+
+RESTARTS = int(os.environ.get("ROTOR_MONITOR_RESTART_TRIALS", "40"))
+STRICT = os.environ.get("ROTOR_MONITOR_STRICT_LOAD") == "1"
+STRICT_MAX_S = 2.0  # the issue's bound: first sample within 2 s of "monitoring ... on", every restart
+# Default suite (a slow shared host, maybe a CPU hog): bounds the old blindness cannot meet. Without
+# the port guard, every restart beside a running publisher waited for the publisher's SHM watchdog
+# (median 1.5-2.5 s, up to 3.4 s; 10 s and more now and then); with it, the median is a few ms.
+DEFAULT_MEDIAN_S = 0.5
+DEFAULT_MAX_S = 6.0
+GIVE_UP_S = 30.0  # a restart with no sample this long is blind (counted as GIVE_UP_S)
+FIRST = re.compile(r"first speed sample ([0-9.]+) s after monitoring started")
+RESULTS: dict[str, object] = {}  # for bench/bench_reliability.py
+
+
+def _rotor_config(tmp_path: Path) -> Path:
+    """The default rotor with 12 Campbell points: the node starts in a fraction of a second."""
+    text = (nk.REPO / "config" / "pump_rotor.yaml").read_text()
+    assert "campbell_points: 59" in text
+    path = tmp_path / "rotor_fast_start.yaml"
+    path.write_text(text.replace("campbell_points: 59", "campbell_points: 12"))
+    return path
+
+
+class ForkServer:
+    """test/reliability/nodefork.py in the namespace: one real node process per start()."""
+
+    def __init__(self, ns: RosNamespace, folder: Path) -> None:
+        self.folder = folder
+        folder.mkdir(parents=True, exist_ok=True)
+        self.proc = ns.start([nk.PYTHON, str(nk.HERE / "nodefork.py"), str(folder)], name="nodefork")
+        self.proc.wait_for("NODEFORK READY", 120)
+        self.count = 0
+
+    def start(self, args: list[str], name: str) -> tuple[int, Path]:
+        self.count += 1
+        req = self.folder / f"req_{self.count:04d}.json"
+        err = self.folder / f"{name}.err"
+        tmp = req.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"args": args, "out": str(self.folder / f"{name}.out"), "err": str(err)}))
+        tmp.replace(req)
+        pid_file = req.with_suffix(".pid")
+        deadline = time.monotonic() + 30
+        while not pid_file.exists():
+            assert self.proc.alive(), self.proc.tail()
+            assert time.monotonic() < deadline, "the fork server did not start the node"
+            time.sleep(0.005)
+        return int(pid_file.read_text()), err
+
+    def stop(self) -> None:
+        self.proc.stop(signal.SIGTERM, 30)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as f:  # a zombie (not reaped yet) is dead
+        return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def _wait_first_sample(pid: int, err: Path, timeout_s: float) -> float | None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = err.read_text(errors="replace") if err.exists() else ""
+        match = FIRST.search(text)
+        if match:
+            return float(match.group(1))
+        assert _alive(pid), f"the node died:\n{text[-3000:]}"
+        time.sleep(0.01)
+    return None
+
+
+def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
+    """40 nodes in a row, each SIGKILLed at a random moment after its first sample, beside a 1 kHz
+    publisher that never stops: every one gets its first sample at once (strict: within 2 s of
+    "monitoring ... on"; default suite: median and maximum bounds that the old 1.5-10 s blindness
+    cannot meet)."""
+    import random
+
+    rng = random.Random(13_6)
+    ns = RosNamespace(tmp_path / "ns")
+    try:
+        gen = ns.start([*nk.script("loadgen.py"), "--topic", "/restart/speed", "--rate-hz", "1000", "--forever",
+                        "--wait-subscribers", "0"], name="gen")  # fmt: skip
+        gen.wait_for("LOADGEN START", 60)
+        server = ForkServer(ns, tmp_path / "nodes")
+        config = _rotor_config(tmp_path)
+        args = ["run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/restart", "-p", f"rotor_config:={config}",
+                "-p", "recording.enabled:=false"]  # fmt: skip
+        firsts: list[float] = []
+        guarded = 0
+        resubscribed = 0
+        for i in range(RESTARTS):
+            pid, err = server.start(args, f"node{i:02d}")
+            first = _wait_first_sample(pid, err, GIVE_UP_S)
+            text = err.read_text(errors="replace")
+            guarded += "kept the DDS participant off" in text
+            resubscribed += "subscription recreated" in text
+            firsts.append(GIVE_UP_S if first is None else first)
+            time.sleep(rng.uniform(0.05, 0.5))  # a random moment of its life
+            os.kill(pid, signal.SIGKILL)
+        assert gen.alive(), gen.tail()
+        server.stop()
+        gen.stop(signal.SIGINT, 30)
+    finally:
+        ns.close()
+    median, worst = statistics.median(firsts), max(firsts)
+    slow = sorted(f for f in firsts if f > 0.1)
+    RESULTS.update(restarts=len(firsts), first_sample_median_s=median, first_sample_max_s=worst,
+                   guarded=guarded, resubscribed=resubscribed)  # fmt: skip
+    print(f"\n{len(firsts)} restarts beside a 1 kHz publisher: first sample after 'monitoring ... on' "
+          f"median {median:.3f} s, max {worst:.3f} s; over 0.1 s: {[round(s, 3) for s in slow]}; "
+          f"port guard acted in {guarded}, subscription recreated in {resubscribed}")  # fmt: skip
+    assert all(f < GIVE_UP_S for f in firsts), f"blind restarts: {[i for i, f in enumerate(firsts) if f >= GIVE_UP_S]}"
+    if STRICT:
+        assert worst <= STRICT_MAX_S, f"first sample after {worst:.3f} s (> {STRICT_MAX_S} s)"
+    else:
+        assert median <= DEFAULT_MEDIAN_S, f"median first sample after {median:.3f} s"
+        assert worst <= DEFAULT_MAX_S, f"first sample after {worst:.3f} s (> {DEFAULT_MAX_S} s)"
+    assert guarded >= RESTARTS // 2, "the restarts were beside the dead predecessor's ports (the case under test)"
+
+
+def _speed_statuses(probe_out: dict) -> list[dict]:
+    return [s for s in probe_out["statuses"] if s["name"] == "speed input"]
+
+
+def test_matched_but_silent_publisher_recreates_the_subscription(can_unshare, tmp_path):
+    """The detection and recovery path: a publisher that is matched but sends nothing makes the node
+    recreate its speed subscription (after 1 s, then 2 s: counted and said on the speed-input status);
+    once it sends, the recreated subscription gets the samples, the count stops and the note goes."""
+    ns = RosNamespace(tmp_path / "ns")
+    try:
+        node = ns.rotor_monitor("run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/silent",
+                                "-p", f"rotor_config:={_rotor_config(tmp_path)}", "-p", "recording.enabled:=false",
+                                "-p", "diagnostics_period_s:=0.25", name="node")  # fmt: skip
+        node.wait_for(r"monitoring \S+ on", 90)
+        probe = ns.start([*nk.script("loadprobe.py"), "--node", "/silent/rotor_monitor", "--no-states",
+                          "--out", str(tmp_path / "probe.json")], name="probe")  # fmt: skip
+        probe.wait_for("LOADPROBE READY", 60)
+        go = tmp_path / "go"
+        gen = ns.start([*nk.script("loadgen.py"), "--topic", "/silent/speed", "--rate-hz", "100", "--forever",
+                        "--hold-until", str(go)], name="gen")  # fmt: skip
+        gen.wait_for("LOADGEN HOLDING", 60)
+        node.wait_for(r"subscription recreated \(2 in all\)", 30)
+        go.touch()
+        node.wait_for(FIRST.pattern, 30)
+        time.sleep(1.0)  # a few diagnostics reports with samples
+        gen.stop(signal.SIGINT, 30)
+        probe.stop(signal.SIGINT, 30)
+        assert node.stop(signal.SIGINT, 30) == 0, node.tail()
+    finally:
+        ns.close()
+    statuses = _speed_statuses(json.loads((tmp_path / "probe.json").read_text()))
+    before = [s for s in statuses if int(s["values"]["samples_received"]) == 0]
+    after = [s for s in statuses if int(s["values"]["samples_received"]) > 0]
+    noted = [s for s in before if int(s["values"]["subscription_recreated"]) >= 1]
+    assert noted, [(s["values"]["subscription_recreated"], s["message"]) for s in before]
+    assert "subscription recreated" in noted[-1]["message"], noted[-1]["message"]
+    assert after, "the recreated subscription got the samples"
+    counts = {int(s["values"]["subscription_recreated"]) for s in after}
+    assert counts == {int(noted[-1]["values"]["subscription_recreated"])}, "no recreation once samples flow"
+    assert "subscription recreated" not in after[-1]["message"], after[-1]["message"]
+    assert int(after[-1]["values"]["states_published"]) == int(after[-1]["values"]["samples_received"])
+    print(f"\nsilent matched publisher: subscription recreated {sorted(counts)} time(s); statuses before the first "
+          f"sample said: {noted[-1]['message']!r}")  # fmt: skip
