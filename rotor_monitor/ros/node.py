@@ -45,9 +45,11 @@ from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 NODE_NAME = "rotor_monitor"
 STALE_CHECK_PERIOD_S = 0.1
 # A speed publisher matched this long with no sample since (re)subscribing: recreate the subscription
-# (doubling the wait each time up to RESUBSCRIBE_MAX_S). Wall clock, in the ROS plumbing only: the
-# engine never sees it. See _watch_speed_input.
-RESUBSCRIBE_AFTER_S = 1.0
+# (doubling the wait each time up to RESUBSCRIBE_MAX_S). Long enough that a publisher which starts
+# sending a moment after it matched (simulate --wait-subscribers, a first write held by Fast DDS) is
+# not cut off by a recreation, whose new reader would miss what is sent before it is matched. Wall
+# clock, in the ROS plumbing only: the engine never sees it. See _watch_speed_input.
+RESUBSCRIBE_AFTER_S = 5.0
 RESUBSCRIBE_MAX_S = 30.0
 DRAIN_LIMIT = 50  # queued speed samples handled per callback before timers get their turn
 STATUS_TITLES = {
@@ -166,7 +168,7 @@ class RotorMonitorNode(Node):
 
         self._diag_timer = self.create_timer(settings.diagnostics_period_s, self.publish_diagnostics)
         self._stale_timer = self.create_timer(STALE_CHECK_PERIOD_S, self._check_stale)
-        self._watch_timer = self.create_timer(RESUBSCRIBE_AFTER_S / 4, self._watch_speed_input)
+        self._watch_timer = self.create_timer(0.25, self._watch_speed_input)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.publish_campbell()
@@ -190,13 +192,19 @@ class RotorMonitorNode(Node):
         """Recreate the speed subscription when a publisher is matched but nothing arrives.
 
         A reader can be matched while the writer sends nowhere useful (a writer that has not matched
-        this reader yet, lost discovery). Only while no sample has come since (re)subscribing; the
-        wait doubles each time (a publisher that is merely silent costs a resubscription now and then).
-        Counted as ``subscription_recreated`` on the speed-input status. Wall clock here only: the
-        engine's states and alerts come from the samples alone.
+        this reader yet, lost discovery); a new reader makes the writer match it anew. (The stale
+        shared-memory ports of a SIGKILLed predecessor are kept away at start-up by avoid_stale_ports:
+        a new subscription would listen on the same port.) Only while no sample has come since
+        (re)subscribing; the wait doubles each time (a publisher that is merely silent costs a
+        resubscription now and then). Counted as ``subscription_recreated`` on the speed-input status.
+        Wall clock here only: the engine's states and alerts come from the samples alone.
         """
+        if self._closed:
+            return
         sub = self._subscription
-        if sub is None or self._closed:
+        if sub is None:  # a recreation failed half-way: try again
+            with contextlib.suppress(Exception):
+                self._subscription = self._subscribe_speed()
             return
         if self._received > self._received_at_subscribe:
             self._matched_since_ns = None

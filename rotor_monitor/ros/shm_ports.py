@@ -13,13 +13,14 @@ Recreating the subscription does not help (tried): the new reader listens on the
 port.
 
 So before the node's participant exists, :func:`avoid_stale_ports` takes Fast DDS's own exclusive
-lock (``flock`` on ``<segment>_el``) of every free port that a dead reader had (a zombie lock file)
-or that another live process maps; Fast DDS then finds those ports in use and takes the next ones,
-which no publisher holds. The locks are released once the participant has its ports. At most
-:data:`MAX_HELD` ports are held (the newest zombies), so crash after crash cannot push the node's
-ports past Fast DDS's 100 tries; beyond that Fast DDS reuses the oldest zombies as before. Anything
-unexpected (no ``/dev/shm``, no permission, another RMW) makes this a no-op: it can only move the
-node to other ports, never stop it. ``ROTOR_MONITOR_SHM_PORT_GUARD=off`` turns it off (to see the
+lock (``flock`` on ``<segment>_el``) of every free port that still has a segment (a dead reader's,
+or one a publisher recreated for it) or that another live process maps; Fast DDS then finds those
+ports in use and takes numbers no segment and no publisher stands behind. The locks are released
+once the participant has its ports. At most :data:`MAX_HELD` ports are held (mapped ones first, then
+the newest segments), so crash after crash cannot push the node's ports past Fast DDS's 100 tries;
+beyond that Fast DDS reuses the oldest as before. Anything unexpected (no ``/dev/shm``, no
+permission, another RMW) makes this a no-op: it can only move the node to other ports, never stop
+it. ``ROTOR_MONITOR_SHM_PORT_GUARD=off`` turns it off (to see the
 blindness it prevents).
 """
 
@@ -85,14 +86,17 @@ def _applies() -> bool:
     return rmw.startswith("rmw_fastrtps") and os.environ.get(GUARD_ENV, "on").lower() not in ("off", "0", "false")
 
 
-#: At most this many ports are held; beyond it the oldest zombies are left to Fast DDS to reuse.
+#: At most this many ports are held; beyond it the oldest segments are left to Fast DDS to reuse.
 MAX_HELD = 32
 
 
-def zombie_port_segments(shm_dir: Path = SHM_DIR) -> list[str]:
-    """Port segments whose exclusive lock file exists (a reader had the port), newest lock first.
+def port_segments(shm_dir: Path = SHM_DIR) -> list[str]:
+    """The Fast DDS port segments in ``shm_dir``, newest first.
 
-    Whether the reader is dead (its lock free) is found when the lock is taken.
+    Which of them a live reader holds is found when the lock is taken. One whose reader died is what
+    a restarted node must not take: Fast DDS either removes and recreates it (its lock file free)
+    while a publisher keeps the old one, or, with no lock file left (Fast DDS removes it after each
+    zombie test), health-checks the dead reader's listener for a second before it gives up on it.
     """
     found: list[tuple[float, str]] = []
     try:
@@ -100,29 +104,29 @@ def zombie_port_segments(shm_dir: Path = SHM_DIR) -> list[str]:
     except OSError:
         return []
     for entry in entries:
-        name = entry.name.removesuffix("_el")
-        if name != entry.name and _PORT_SEGMENT.match(name):
+        if _PORT_SEGMENT.match(entry.name):
             with contextlib.suppress(OSError):
-                found.append((entry.stat(follow_symlinks=False).st_mtime, name))
+                found.append((entry.stat(follow_symlinks=False).st_mtime, entry.name))
     return [name for _, name in sorted(found, reverse=True)]
 
 
 @contextlib.contextmanager
 def avoid_stale_ports(shm_dir: Path = SHM_DIR) -> Iterator[HeldPorts]:
-    """Hold Fast DDS's lock of every free port that a dead reader had or another live process maps.
+    """Hold Fast DDS's lock of every free port that has a segment or that another live process maps.
 
-    Create the node's participant (its first rclpy node) inside the block. Both kinds are needed: a
-    publisher still sending to a dead reader reopens that reader's port by name on every send (so a
-    look at its mappings can miss it), and it keeps the segment it mapped when the reader died. A
-    port whose lock a live reader holds is skipped (Fast DDS skips it anyway); so are shared
-    (multicast) ports. A lock file this creates is removed again at the end.
+    Create the node's participant (its first rclpy node) inside the block: Fast DDS then takes port
+    numbers with no segment and no publisher behind them. Both kinds are needed: a publisher keeps
+    the segment it mapped when a reader died, removed or not, and a dead reader's segment is found
+    by name even when no process maps it at the moment of the look. A port whose lock a live reader
+    holds is skipped (Fast DDS skips it anyway); so are shared (multicast) ports. A lock file this
+    creates is removed again at the end.
     """
     held = HeldPorts()
     fds: list[tuple[int, Path, bool]] = []
     try:
         if _applies() and shm_dir.is_dir():
             mapped = sorted(mapped_port_segments(shm_dir))
-            candidates = list(dict.fromkeys([*mapped, *zombie_port_segments(shm_dir)]))
+            candidates = list(dict.fromkeys([*mapped, *port_segments(shm_dir)]))
             for name in candidates:
                 if len(fds) >= MAX_HELD:
                     break

@@ -33,10 +33,12 @@ RESTARTS = int(os.environ.get("ROTOR_MONITOR_RESTART_TRIALS", "40"))
 STRICT = os.environ.get("ROTOR_MONITOR_STRICT_LOAD") == "1"
 STRICT_MAX_S = 2.0  # the issue's bound: first sample within 2 s of "monitoring ... on", every restart
 # Default suite (a slow shared host, maybe a CPU hog): bounds the old blindness cannot meet. Without
-# the port guard, every restart beside a running publisher waited for the publisher's SHM watchdog
-# (median 1.5-2.5 s, up to 3.4 s; 10 s and more now and then); with it, the median is a few ms.
+# the port guard (ROTOR_MONITOR_SHM_PORT_GUARD=off) this test measured median 1.09 s, max 3.0 s, and
+# a restart is now and then blind for 10 s or for good; with it, median 0.002-0.008 s, max 1.9-2.8 s
+# on a shared host (with and without a CPU hog). That tail is discovery: at those restarts the
+# publisher had not opened the node's fresh ports yet, and clean (SIGINT) restarts show it too.
 DEFAULT_MEDIAN_S = 0.5
-DEFAULT_MAX_S = 6.0
+DEFAULT_MAX_S = 8.0
 GIVE_UP_S = 30.0  # a restart with no sample this long is blind (counted as GIVE_UP_S)
 FIRST = re.compile(r"first speed sample ([0-9.]+) s after monitoring started")
 RESULTS: dict[str, object] = {}  # for bench/bench_reliability.py
@@ -85,8 +87,18 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    with open(f"/proc/{pid}/stat") as f:  # a zombie (not reaped yet) is dead
-        return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    try:
+        with open(f"/proc/{pid}/stat") as f:  # a zombie (not reaped yet) is dead: its locks are released
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, ProcessLookupError):  # reaped meanwhile
+        return False
+
+
+def _wait_gone(pid: int, timeout_s: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while _alive(pid):
+        assert time.monotonic() < deadline, f"node {pid} still alive {timeout_s:g} s after SIGKILL"
+        time.sleep(0.005)
 
 
 def _wait_first_sample(pid: int, err: Path, timeout_s: float) -> float | None:
@@ -130,6 +142,7 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
             firsts.append(GIVE_UP_S if first is None else first)
             time.sleep(rng.uniform(0.05, 0.5))  # a random moment of its life
             os.kill(pid, signal.SIGKILL)
+            _wait_gone(pid)  # restarted once dead, as a supervisor does (a dying node still holds its ports)
         assert gen.alive(), gen.tail()
         server.stop()
         gen.stop(signal.SIGINT, 30)
@@ -157,8 +170,8 @@ def _speed_statuses(probe_out: dict) -> list[dict]:
 
 def test_matched_but_silent_publisher_recreates_the_subscription(can_unshare, tmp_path):
     """The detection and recovery path: a publisher that is matched but sends nothing makes the node
-    recreate its speed subscription (after 1 s, then 2 s: counted and said on the speed-input status);
-    once it sends, the recreated subscription gets the samples, the count stops and the note goes."""
+    recreate its speed subscription (after 5 s: counted and said on the speed-input status); once it
+    sends, the recreated subscription gets the samples, the count stops and the note goes."""
     ns = RosNamespace(tmp_path / "ns")
     try:
         node = ns.rotor_monitor("run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/silent",
@@ -172,7 +185,7 @@ def test_matched_but_silent_publisher_recreates_the_subscription(can_unshare, tm
         gen = ns.start([*nk.script("loadgen.py"), "--topic", "/silent/speed", "--rate-hz", "100", "--forever",
                         "--hold-until", str(go)], name="gen")  # fmt: skip
         gen.wait_for("LOADGEN HOLDING", 60)
-        node.wait_for(r"subscription recreated \(2 in all\)", 30)
+        node.wait_for(r"subscription recreated \(1 in all\)", 30)
         go.touch()
         node.wait_for(FIRST.pattern, 30)
         time.sleep(1.0)  # a few diagnostics reports with samples
