@@ -20,8 +20,7 @@ once the participant has its ports. At most :data:`MAX_HELD` ports are held (map
 the newest segments), so crash after crash cannot push the node's ports past Fast DDS's 100 tries;
 beyond that Fast DDS reuses the oldest as before. Anything unexpected (no ``/dev/shm``, no
 permission, another RMW) makes this a no-op: it can only move the node to other ports, never stop
-it. ``ROTOR_MONITOR_SHM_PORT_GUARD=off`` turns it off (to see the
-blindness it prevents).
+it. ``ROTOR_MONITOR_SHM_PORT_GUARD=off`` turns it off (to see the blindness it prevents).
 """
 
 from __future__ import annotations

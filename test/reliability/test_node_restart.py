@@ -34,7 +34,7 @@ STRICT = os.environ.get("ROTOR_MONITOR_STRICT_LOAD") == "1"
 STRICT_MAX_S = 2.0  # the bound: first sample within 2 s of "monitoring ... on", every restart
 # Default suite (a slow shared host, maybe a CPU hog): bounds the old blindness cannot meet. Without
 # the port guard (ROTOR_MONITOR_SHM_PORT_GUARD=off) this test measured median 1.09 s, max 3.0 s, and
-# a restart is now and then blind for 10 s or for good; with it, median 0.002-0.008 s, max 1.9-2.8 s
+# a restart is now and then blind for 10 s or for good; with it, median 0.003-0.009 s, max 2.2-3.7 s
 # on a shared host (with and without a CPU hog). That tail is discovery: at those restarts the
 # publisher had not opened the node's fresh ports yet, and clean (SIGINT) restarts show it too.
 DEFAULT_MEDIAN_S = 0.5
