@@ -134,7 +134,9 @@ class RosNamespace:
         name = name or f"proc{self._count}"
         out = self.workdir / f"{self._count:02d}_{name}.out"
         err = self.workdir / f"{self._count:02d}_{name}.err"
-        cmd = ["nsenter", "-t", str(self.pid), "-n", "-m", "--", *args]
+        # Entering the mount namespace moves a process to its root: --wdns keeps it in the workdir
+        # (where the node's default recording.folder "bags" then lands, not in /bags).
+        cmd = ["nsenter", "-t", str(self.pid), "-n", "-m", f"--wdns={self.workdir}", "--", *args]
         with out.open("wb") as fo, err.open("wb") as fe:
             popen = subprocess.Popen(
                 cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env={**self.env, **(env or {})}, cwd=self.workdir
