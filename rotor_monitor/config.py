@@ -573,6 +573,32 @@ def parse_config_text(text: str, source: str = "<config>") -> Config:
         raise ConfigError("(file)", "<too deeply nested>", "a YAML document of sane depth", source) from None
 
 
+#: The node records its config as the file's text plus its ROS parameter overrides, as a trailing
+#: comment block after this line (rotor_monitor.ros.params.effective_config_text).
+OVERRIDES_MARK = "# ROS parameter overrides applied by rotor_monitor:"
+
+
+def parse_recorded_config_text(text: str, source: str = "<recorded config>") -> Config:
+    """A recorded config: the file's text with the node's parameter overrides (the comment block
+    after OVERRIDES_MARK) applied, i.e. the config the node's engine ran on."""
+    config = parse_config_text(text, source=source)
+    if OVERRIDES_MARK not in text:
+        return config
+    block = text.split(OVERRIDES_MARK, 1)[1]
+    lines = [line[2:] if line.startswith("# ") else line.lstrip("#") for line in block.splitlines() if line.strip()]
+    try:
+        overrides = yaml.safe_load("\n".join(lines)) or {}
+    except yaml.YAMLError:
+        return config
+    if not isinstance(overrides, dict) or not isinstance(overrides.get("monitor"), dict):
+        return config
+    data = safe_load(text)  # this module's loader (YAML 1.2 numbers such as 2.0e11)
+    section = dict(data.get("monitor") or {})
+    section.update(overrides["monitor"])
+    data["monitor"] = section
+    return parse_config(data, source=source, text=text)
+
+
 def load_config(path: str | Path) -> Config:
     """Read and validate a config file."""
     p = Path(path)

@@ -286,3 +286,20 @@ def test_publish_plays_the_session_on_ros_topics(session, tmp_path):
     assert [g[0] for g in got] == sorted(g[0] for g in got)
     for stamp, speed, level in got:
         assert by_stamp[stamp].speed_raw_rad_s == speed and by_stamp[stamp].level == level
+
+
+def test_replay_runs_the_recorded_parameter_overrides(tmp_path):
+    """The node records its config as the file's text plus a comment block of its ROS parameter
+    overrides (here monitor.dwell_limit_s 0.5 s instead of the file's 10 s); the replay runs the config
+    the node ran, so a 2 s dwell at 150 rad/s gives CRITICAL_DWELL in both."""
+    from rotor_monitor.config import OVERRIDES_MARK
+
+    config = tmp_path / "overridden.yaml"
+    config.write_text(CONFIG.read_text() + f"\n{OVERRIDES_MARK}\n# monitor:\n#   dwell_limit_s: 0.5\n")
+    bag = record_synthetic_session(tmp_path, config_path=config, profile=((0.0, 150.0), (2.0, 150.0)), name="dwell")
+    assert "CRITICAL_DWELL" in [a.code for a in decoded_topic(bag, ALERT)]
+    out = tmp_path / "replayed"
+    summary = replay(bag, output=out, progress=False)
+    assert not summary.what_if
+    diffs = compare_with_recorded(bag, out)
+    assert diffs[ROTOR_STATE] == (201, 201, -1) and diffs[ALERT][2] == -1, diffs

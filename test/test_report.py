@@ -203,12 +203,12 @@ def test_bag_without_states_is_refused(tmp_path: Path) -> None:
 
 
 def test_recorded_parameter_overrides_are_applied(engine_bag: Path, tmp_path: Path) -> None:
-    from rotor_monitor.report.data import OVERRIDES_MARK, effective_config
+    from rotor_monitor.config import OVERRIDES_MARK, parse_recorded_config_text
 
     text = (
         CONFIG.read_text() + f"\n{OVERRIDES_MARK}\n# monitor:\n#   dwell_limit_s: 3\n#   early_warning_band_pct: 7.5\n"
     )
-    config = effective_config(text, "test")
+    config = parse_recorded_config_text(text, "test")
     assert config.monitor.dwell_limit_s == 3.0
     assert config.monitor.early_warning_band_pct == 7.5
 
@@ -321,7 +321,8 @@ def test_foxglove_layout_references_real_topics_and_fields() -> None:
 
 def node_status_names(namespace: str = "") -> list[str]:
     """The /diagnostics status names the node publishes: "<node name without leading />: <title>"."""
-    from rotor_monitor.ros.node import NODE_NAME, STATUS_TITLES
+    from rotor_monitor.engine.diagnostics import STATUS_TITLES
+    from rotor_monitor.ros.node import NODE_NAME
 
     node = f"{namespace.strip('/')}/{NODE_NAME}".lstrip("/")
     return [f"{node}: {title}" for title in STATUS_TITLES.values()]

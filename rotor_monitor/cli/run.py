@@ -88,9 +88,11 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from rotor_monitor.ros.node import RotorMonitorNode
+    from rotor_monitor.ros.spin import end_between_samples
 
     # rclpy's default signal handlers turn SIGINT and SIGTERM into a context shutdown: spin returns,
     # then every node closes its subscription and finishes its recording below.
+    end_between_samples()
     rclpy.init(args=["rotor-monitor", *args.ros_args])
     nodes: list[RotorMonitorNode] = []
     try:
@@ -105,7 +107,13 @@ def run(args: argparse.Namespace) -> int:
 
                 spin_fast(executor, nodes)
             else:
-                executor.spin()
+                try:
+                    executor.spin()
+                except Exception:
+                    # SIGINT/SIGTERM between spin's context check and its wait set: rclpy raises
+                    # "the given context is not valid" from the wait set; that is the shutdown asked for.
+                    if rclpy.ok():
+                        raise
         return 0
     except RotorMonitorError as exc:
         print(f"rotor-monitor run: error: {exc}", file=sys.stderr)

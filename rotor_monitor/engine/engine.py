@@ -349,7 +349,7 @@ class MonitorEngine:
     """Critical-speed proximity and stability monitor for one rotor.
 
     ``process`` takes one sample (stamp in ns, speed in rad/s) and returns a MonitorState, or a
-    Rejection for a bad sample; it never raises for any sample. ``check_stale`` lets a live caller
+    Rejection for a bad sample; it never raises for any sample. ``declare_stale`` lets a live caller
     report a silent input before the next sample arrives.
     """
 
@@ -494,7 +494,7 @@ class MonitorEngine:
         stamp, raw = int(stamp_ns), float(speed_rad_s)
         events: list[Alert] = []
         gap = None if self._last_stamp_ns is None else stamp - self._last_stamp_ns
-        timeout_ns = int(self._mon.stale_timeout_s * NS)
+        timeout_ns = self.stale_timeout_ns
         restart = _filter_restarts(self._stale, gap, timeout_ns)
         if gap is not None and gap > timeout_ns and not self._stale:
             events.extend(self._set_stale(self._last_stamp_ns + timeout_ns))  # type: ignore[operator]
@@ -536,7 +536,7 @@ class MonitorEngine:
         """(position, speed in rad/s) where ``process`` would solve the model for these samples, fed
         next in this order: the same validation, staleness and filter, without changing any state."""
         last, filtered, stale = self._last_stamp_ns, self._filtered, self._stale
-        timeout_ns = int(self._mon.stale_timeout_s * NS)
+        timeout_ns = self.stale_timeout_ns
         tau = self._mon.speed_filter_time_constant_s
         out = []
         for k, (stamp_ns, speed) in enumerate(samples):
@@ -592,13 +592,46 @@ class MonitorEngine:
         return speed >= self.min_model_speed_rad_s and speed > 0.0
 
     def check_stale(self, now_ns: int) -> tuple[Alert, ...]:
-        """Raise STALE if no sample arrived for the stale timeout before ``now_ns`` (same time base)."""
+        """Raise STALE if no sample arrived for the stale timeout before ``now_ns`` (the samples' time
+        base): :meth:`declare_stale` when the stamps say so."""
+        if self._last_stamp_ns is None or now_ns - self._last_stamp_ns <= self.stale_timeout_ns:
+            return ()
+        return self.declare_stale()
+
+    @property
+    def stale_timeout_ns(self) -> int:
+        """``monitor.stale_timeout_s`` in ns, as every staleness rule of the engine uses it."""
+        return int(self._mon.stale_timeout_s * NS)
+
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """Stamp of the last accepted sample (ns), None before the first."""
+        return self._last_stamp_ns
+
+    @property
+    def stale(self) -> bool:
+        """Whether the input is stale now (declared, and no accepted sample since)."""
+        return self._stale
+
+    def stale_before(self, stamp_ns: object, speed_rad_s: object) -> bool:
+        """Whether ``process(stamp_ns, speed_rad_s)`` would accept this sample after a silence longer
+        than the stale timeout that nobody declared yet (then it would raise STALE itself)."""
+        last = self._last_stamp_ns
+        if self._stale or last is None or self._validate(stamp_ns, speed_rad_s) is not None:
+            return False
+        return int(stamp_ns) - last > self.stale_timeout_ns  # type: ignore[call-overload]
+
+    def declare_stale(self) -> tuple[Alert, ...]:
+        """The input is stale: no sample for the stale timeout after the last accepted one.
+
+        The caller judges that (a live node by its clock, after taking every queued sample; a replay
+        from the bag); the alert is stamped last sample + timeout whatever the caller's clock, so the
+        same decision after the same sample gives the same alert. No-op before the first sample or
+        when already stale. The next accepted sample clears it and restarts the filter and trend.
+        """
         if self._stale or self._last_stamp_ns is None:
             return ()
-        timeout_ns = int(self._mon.stale_timeout_s * NS)
-        if now_ns - self._last_stamp_ns <= timeout_ns:
-            return ()
-        return tuple(self._set_stale(self._last_stamp_ns + timeout_ns))
+        return tuple(self._set_stale(self._last_stamp_ns + self.stale_timeout_ns))
 
     # ------------------------------------------------------------------ internals
 

@@ -19,18 +19,22 @@ import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from rotor_monitor import __version__
-from rotor_monitor.config import Config, load_config, parse_config_text
+from rotor_monitor.config import Config, load_config, parse_recorded_config_text
+from rotor_monitor.engine.diagnostics import SessionDiagnostics
 from rotor_monitor.errors import RotorMonitorError
 from rotor_monitor.recording.bagmeta import read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
 from rotor_monitor.recording.session import (
+    DIAGNOSTICS_PERIOD_KEY,
     FRAME_ID_KEY,
+    HARDWARE_ID_KEY,
     JOINT_NAME_KEY,
+    NODE_KEY,
     SPEED_TOPIC_KEY,
     SPEED_UNIT_KEY,
     SessionRecorder,
@@ -43,11 +47,15 @@ SPEED_TYPES = (FLOAT64, JOINT_STATE)
 ROTOR_STATE = "rotor_monitor_msgs/msg/RotorState"
 ALERT = "rotor_monitor_msgs/msg/Alert"
 CAMPBELL = "rotor_monitor_msgs/msg/CampbellDiagram"
+DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 DEFAULT_TOPICS = {
     "state": "/rotor_monitor/state",
     "alerts": "/rotor_monitor/alerts",
     "campbell": "/rotor_monitor/campbell",
+    "diagnostics": "/diagnostics",
 }
+DEFAULT_DIAGNOSTICS_PERIOD_S = 1.0  # the node's default, for bags that do not say theirs
+MAX_GAP_REPORTS = 3600  # periodic diagnostics reports written in one silence of the input, at most
 LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
 SUMMARY_FILE = "replay_summary.txt"
 DISCOVERY_WAIT_S = 2.0  # --publish: wait this long at most for a first subscriber of the state topic
@@ -250,6 +258,89 @@ def _raw_samples(
         yield bytes(raw), timestamp, timestamp
 
 
+def recorded_stale_declarations(
+    bag: Path, reader: object, topics: dict[str, str], config: Config
+) -> frozenset[int] | None:
+    """Where the recording monitor declared its speed input stale, so that the replay does too.
+
+    A live node declares STALE from its clock (no accepted sample for the stale timeout, after taking
+    every queued one), which the samples alone cannot tell. It records the decision as its STALE_INPUT
+    alert, stamped last sample + timeout. Returns those stamps (ns) when the bag holds the monitor's
+    alerts and ``config`` has the recorded stale timeout; None otherwise (another tool's bag, or a
+    what-if with another stale timeout), and then the replay declares STALE where the stamps show a
+    silence longer than the timeout, as a node would that saw the samples arrive as they are stamped.
+    """
+    info = read_session_info(bag)
+    if info.config_text is None:
+        return None
+    try:
+        recorded = parse_recorded_config_text(info.config_text)
+    except RotorMonitorError:
+        return None
+    if recorded.monitor.stale_timeout_s != config.monitor.stale_timeout_s:
+        return None
+    conns = [c for c in reader.connections if c.msgtype == ALERT and c.topic == topics["alerts"]]  # type: ignore[attr-defined]
+    if not conns:
+        return None
+    stamps = set()
+    try:
+        for conn, _, raw in reader.messages(connections=conns):  # type: ignore[attr-defined]
+            alert = reader.deserialize(raw, conn.msgtype)  # type: ignore[attr-defined]
+            if alert.code == "STALE_INPUT" and alert.active:
+                stamps.add(int(alert.header.stamp.sec) * 1_000_000_000 + int(alert.header.stamp.nanosec))
+    except Exception:  # a damaged bag: no record to follow (its speed samples say the rest)
+        return None
+    return frozenset(stamps)
+
+
+def _diagnostics_period_s(custom: dict) -> float:
+    """The recording node's diagnostics period (s), else the node's default."""
+    with contextlib.suppress(KeyError, TypeError, ValueError):
+        period = float(custom[DIAGNOSTICS_PERIOD_KEY])
+        if 0.0 < period <= 3600.0:
+            return period
+    return DEFAULT_DIAGNOSTICS_PERIOD_S
+
+
+def _node_name(custom: dict, topics: dict[str, str]) -> str:
+    """The recording node's full name (its statuses are named after it): from the metadata, else
+    from the state topic (``/pump2/rotor_monitor/state``), else the node's default."""
+    name = custom.get(NODE_KEY)
+    if isinstance(name, str) and name.strip("/"):
+        return name
+    state = topics["state"]
+    return state.rsplit("/", 1)[0] if state.endswith("/state") and state.count("/") >= 2 else "/rotor_monitor"
+
+
+def _hardware_id(custom: dict, config: Config) -> str:
+    """The recording node's hardware_id, else the node's default for a node at the root."""
+    value = custom.get(HARDWARE_ID_KEY)
+    return value if isinstance(value, str) and value else config.rotor.name
+
+
+#: The replay solves every sample itself: its speed-input status says so, as the node's does.
+_NO_LOOKAHEAD = {"lookahead_worker": "off", "samples_solved_ahead": 0}
+
+
+def _session_diagnostics(
+    custom: dict, topics: dict[str, str], config: Config, speed: SpeedInput, *, start_ns: int, period_ns: int
+) -> SessionDiagnostics:
+    """The statuses of the node that recorded the bag, in bag time (no processing lag in a replay)."""
+    mon = config.monitor
+    return SessionDiagnostics(
+        node_name=_node_name(custom, topics),
+        hardware_id=_hardware_id(custom, config),
+        speed_topic=speed.topic,
+        speed_type=speed.msgtype,
+        speed_unit=speed.unit,
+        joint_name=speed.joint_name if speed.msgtype == JOINT_STATE else "",
+        stale_timeout_s=mon.stale_timeout_s,
+        bad_hold_s=max(mon.bad_sample_hold_s, period_ns / 1e9),
+        started_ns=start_ns,
+        max_lag_s=None,
+    )
+
+
 def recorded_frame_id(bag: Path, reader: object, metadata: dict | None = None) -> str:
     """The frame_id the node used (from metadata, else the first recorded RotorState)."""
     custom = _custom_data(Path(bag), metadata)
@@ -265,7 +356,7 @@ def recorded_frame_id(bag: Path, reader: object, metadata: dict | None = None) -
 def output_topics(reader: object) -> dict[str, str]:
     """Topic names of the outputs: those of the recorded session if it has them, else the node's defaults."""
     topics = dict(DEFAULT_TOPICS)
-    by_type = {ROTOR_STATE: "state", ALERT: "alerts", CAMPBELL: "campbell"}
+    by_type = {ROTOR_STATE: "state", ALERT: "alerts", CAMPBELL: "campbell", DIAGNOSTICS: "diagnostics"}
     for conn in reader.connections:  # type: ignore[attr-defined]
         key = by_type.get(conn.msgtype)
         if key:
@@ -326,7 +417,7 @@ class Publisher:
         rclpy.init(args=["rotor-monitor", *ros_args])
         self.node = rclpy.create_node("rotor_monitor_replay")
         speed_cls = Float64 if speed.msgtype == FLOAT64 else JointState
-        from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 - keeps the type support loaded
+        from diagnostic_msgs.msg import DiagnosticArray
         from rotor_monitor_msgs.msg import Alert, CampbellDiagram, RotorState
 
         self.pubs = {
@@ -334,6 +425,7 @@ class Publisher:
             "state": self.node.create_publisher(RotorState, topics["state"], qos.STATE),
             "alerts": self.node.create_publisher(Alert, topics["alerts"], qos.ALERTS),
             "campbell": self.node.create_publisher(CampbellDiagram, topics["campbell"], qos.CAMPBELL),
+            "diagnostics": self.node.create_publisher(DiagnosticArray, topics["diagnostics"], qos.DIAGNOSTICS),
         }
         # Give running dashboards a moment to match before the first sample goes out (or wait for
         # wait_subscribers of the state topic, up to WAIT_SUBSCRIBERS_TIMEOUT_S).
@@ -372,7 +464,7 @@ def _load_config(bag: Path, config_path: Path | None) -> tuple[Config, str, str,
         return config, text, str(config_path), recorded_sha
     if info.config_text is None:
         raise ReplayError(f"{bag} carries no rotor config (not recorded by rotor_monitor?): give --config FILE")
-    config = parse_config_text(info.config_text, source=f"{bag} (recorded config)")
+    config = parse_recorded_config_text(info.config_text, source=f"{bag} (recorded config)")
     return config, info.config_text, "recorded", recorded_sha
 
 
@@ -474,6 +566,9 @@ def _run(
     engine = (engine_factory or MonitorEngine)(config)
     decoder = SpeedDecoder(speed.msgtype, speed.unit, speed.joint_name)
     labels = {w.order: w.label for w in config.monitor.watched_orders}
+    declared = recorded_stale_declarations(bag, reader, topics, config)
+    custom = _custom_data(bag, metadata)
+    diag_period_ns = int(_diagnostics_period_s(custom) * 1e9)
 
     def order_label(order: float) -> str:
         for watched_order, label in labels.items():
@@ -494,15 +589,45 @@ def _run(
         t_s = (alert.stamp_ns - summary.start_ns) / 1e9
         summary.alerts.append((t_s, alert.code, LEVEL_NAMES[int(alert.level)], bool(alert.active), alert.message))
 
-    def stale_check(now_ns: int) -> None:
-        """As the node's timer does: STALE alerts stamped (last sample + timeout), overall level after."""
-        alerts = engine.check_stale(now_ns)
-        overall = int(max(engine.levels().values(), default=0)) if alerts else 0
-        for alert in alerts:
-            emit_alert(alert, overall)
+    def declare_stale(now_ns: int) -> None:
+        """As the node's stale timer does: STALE alerts stamped (last sample + timeout), overall level
+        after them, and a diagnostics report at once."""
+        alerts = engine.declare_stale()
+        if alerts:
+            overall = int(max(engine.levels().values(), default=0))
+            for alert in alerts:
+                emit_alert(alert, overall)
+            emit_diagnostics(now_ns)
 
-    stale_timeout_ns = int(config.monitor.stale_timeout_s * 1e9)
-    last_stamp: int | None = None
+    diagnostics: SessionDiagnostics | None = None
+    next_report_ns = 0
+
+    def emit_diagnostics(now_ns: int) -> None:
+        """The node's /diagnostics at this moment of the session (bag time)."""
+        nonlocal next_report_ns
+        assert diagnostics is not None
+        status = recorder.status if recorder is not None else None
+        if status is not None and output is not None:
+            status = replace(status, path=output)
+        statuses = diagnostics.statuses(engine, last_state, now_ns, recording=status, extra_input_values=_NO_LOOKAHEAD)
+        msg = convert.diagnostic_array(statuses, now_ns)
+        if recorder is not None:
+            recorder.write(topics["diagnostics"], now_ns, serialize_message(msg))
+        if publisher is not None:
+            publisher.publish("diagnostics", msg)
+        next_report_ns = now_ns + diag_period_ns
+
+    def emit_due(until_ns: int) -> None:
+        """The node's periodic reports up to ``until_ns`` (also through a silence, as its timer does;
+        at most MAX_GAP_REPORTS of them in one gap)."""
+        nonlocal next_report_ns
+        for _ in range(MAX_GAP_REPORTS):
+            if next_report_ns > until_ns:
+                return
+            emit_diagnostics(next_report_ns)
+        next_report_ns = max(next_report_ns, until_ns)
+
+    timeout_ns = engine.stale_timeout_ns
     recorder: SessionRecorder | None = None
     tmp_dir: Path | None = None  # the partial output's parent: .NAME.partial-PID/NAME/ becomes NAME/ at the end
     if output is not None:
@@ -527,6 +652,9 @@ def _run(
                 SPEED_UNIT_KEY: speed.unit,
                 JOINT_NAME_KEY: speed.joint_name,
                 FRAME_ID_KEY: frame_id,
+                NODE_KEY: _node_name(custom, topics),
+                HARDWARE_ID_KEY: _hardware_id(custom, config),
+                DIAGNOSTICS_PERIOD_KEY: repr(diag_period_ns / 1e9),
             },
         )
         if not recorder.status.ok:
@@ -535,6 +663,9 @@ def _run(
         recorder.add_topic(topics["state"], ROTOR_STATE, qos_profile_yaml(**qos.recording_qos_kwargs(qos.STATE)))
         recorder.add_topic(topics["alerts"], ALERT, qos_profile_yaml(**qos.recording_qos_kwargs(qos.ALERTS)))
         recorder.add_topic(topics["campbell"], CAMPBELL, qos_profile_yaml(**qos.recording_qos_kwargs(qos.CAMPBELL)))
+        recorder.add_topic(
+            topics["diagnostics"], DIAGNOSTICS, qos_profile_yaml(**qos.recording_qos_kwargs(qos.DIAGNOSTICS))
+        )
 
     publisher = Publisher(speed, topics, ros_args, wait_subscribers) if publish else None
     progress = Progress(speed.count, progress_enabled)
@@ -547,15 +678,15 @@ def _run(
     write = recorder.write if recorder is not None else None
     speed_topic, state_topic = speed.topic, topics["state"]
     show_progress = progress.enabled
+    counters = None
     try:
         try:
             for data, log_time_ns, publish_time_ns in _raw_samples(bag, reader, speed, metadata):
                 n += 1
                 sample = decode(data)
-                if isinstance(sample, DecodeError):
-                    summary.decode_errors[sample.kind] = summary.decode_errors.get(sample.kind, 0) + 1
-                    continue
-                stamp = sample.stamp_ns or publish_time_ns or log_time_ns
+                # the stamp the node gave the engine (an undecodable message: its source stamp)
+                stamped = 0 if isinstance(sample, DecodeError) else sample.stamp_ns
+                now_ns = stamped or publish_time_ns or log_time_ns
                 if rate is not None:
                     if pace_origin is None:
                         pace_origin = (time.monotonic(), log_time_ns)
@@ -568,6 +699,22 @@ def _run(
                     write(speed_topic, log_time_ns, data, publish_time_ns)
                 if publisher is not None:
                     publisher.publish("speed", data)
+                if diagnostics is None:
+                    # The node reports as it starts (the bag's start: its first records), before a sample.
+                    start_ns = min(int(getattr(reader, "start_time", 0) or now_ns), now_ns)
+                    diagnostics = _session_diagnostics(
+                        custom, topics, config, speed, start_ns=start_ns, period_ns=diag_period_ns
+                    )
+                    counters = diagnostics.counters
+                    emit_diagnostics(start_ns)
+                if isinstance(sample, DecodeError):
+                    emit_due(now_ns)
+                    counters.received += 1
+                    summary.decode_errors[sample.kind] = summary.decode_errors.get(sample.kind, 0) + 1
+                    if diagnostics.decode_error(sample.kind, sample.reason, now_ns):
+                        emit_diagnostics(now_ns)
+                    continue
+                stamp = now_ns
                 if not campbell_done:
                     campbell_done = True
                     msg = _campbell(engine, config, summary.config_sha256, stamp, frame_id=frame_id, convert=convert)
@@ -575,11 +722,20 @@ def _run(
                         recorder.write(topics["campbell"], stamp, serialize_message(msg))
                     if publisher is not None:
                         publisher.publish("campbell", msg)
-                if last_stamp is not None and stamp - last_stamp > stale_timeout_ns:
-                    stale_check(stamp - 1)  # the node's timer fires during such a gap, before the sample
+                last = engine.last_stamp_ns
+                if last is not None and not engine.stale and (
+                    engine.stale_before(stamp, sample.speed_rad_s)
+                    or (declared is not None and last + timeout_ns in declared)
+                ):
+                    emit_due(last + timeout_ns)
+                    declare_stale(last + timeout_ns)
+                emit_due(stamp)
+                counters.received += 1
                 result = process(stamp, sample.speed_rad_s)
                 if not isinstance(result, MonitorState):
                     summary.rejected[result.kind] = summary.rejected.get(result.kind, 0) + 1
+                    if diagnostics.bad_sample(f"{result.kind}: {result.reason}", stamp):
+                        emit_diagnostics(stamp)
                     continue
                 _account(summary, last_state, result, watched)
                 last_state = result
@@ -589,16 +745,24 @@ def _run(
                     write(state_topic, result.stamp_ns, cdr)
                 if publisher is not None:
                     publisher.publish("state", cdr)
+                counters.published(result, stamp)
                 if result.events:
                     for alert in result.events:
                         emit_alert(alert, int(result.level))
-                last_stamp = result.stamp_ns
+                    emit_diagnostics(stamp)
                 if show_progress:
                     progress.update(n)
-            # The node's stale timer: an input that fell silent before the recording ended.
+            # An input that fell silent before the recording ended: the recorded declaration, else
+            # the node's stale timer if the bag goes on for longer than the timeout after it.
+            last = engine.last_stamp_ns
             end_ns = int(getattr(reader, "end_time", 0)) - 1
-            if last_stamp is not None and end_ns - last_stamp > stale_timeout_ns:
-                stale_check(end_ns)
+            if last is not None and not engine.stale:
+                silent = end_ns - last > timeout_ns if declared is None else last + timeout_ns in declared
+                if silent:
+                    emit_due(last + timeout_ns)
+                    declare_stale(last + timeout_ns)
+            if diagnostics is not None:
+                emit_due(end_ns)
         except (BagError, ReplayError):
             raise
         except Exception as exc:

@@ -45,6 +45,9 @@ SPEED_TYPE_KEY = "rotor_monitor.speed_type"
 SPEED_UNIT_KEY = "rotor_monitor.speed_unit"
 JOINT_NAME_KEY = "rotor_monitor.joint_name"
 FRAME_ID_KEY = "rotor_monitor.frame_id"
+NODE_KEY = "rotor_monitor.node"  # the recording node's full name (its diagnostics are named after it)
+HARDWARE_ID_KEY = "rotor_monitor.hardware_id"
+DIAGNOSTICS_PERIOD_KEY = "rotor_monitor.diagnostics_period_s"
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}
 _MESSAGE_OVERHEAD_BYTES = 31  # opcode, length, channel id, sequence, two times
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from rotor_monitor import __version__
-from rotor_monitor.config import Config, load_config
+from rotor_monitor.config import Config, load_config, parse_recorded_config_text
 from rotor_monitor.recording.bagmeta import qos_profile_yaml
 from rotor_monitor.recording.session import (
     FRAME_ID_KEY,
@@ -62,6 +62,8 @@ def record_synthetic_session(
 
     config: Config = load_config(config_path)
     text = config.source_text or Path(config_path).read_text(encoding="utf-8")
+    # As the node: a text with a block of ROS parameter overrides runs the config they make.
+    config = parse_recorded_config_text(text, source=str(config_path))
     engine = MonitorEngine(config)
     recorder = SessionRecorder(
         Path(folder),
@@ -97,6 +99,10 @@ def record_synthetic_session(
         # CDR as serialize_message(Float64(data=speed)), serialize_message(convert.rotor_state_msg(...))
         # and serialize_message(convert.alert_msg(...)) give it (rotor_monitor.ros.state_cdr).
         recorder.write(SPEED_TOPIC, received, float64_cdr(speed), publish_time_ns=stamp)
+        if engine.stale_before(stamp, speed):  # as the node: a silence is declared before the next sample
+            overall = int(max(engine.levels().values()))
+            for alert in engine.declare_stale():
+                recorder.write(alerts_topic, received, alert_cdr(alert, overall, "", frame_id))
         result = engine.process(stamp, speed)
         if not isinstance(result, MonitorState):
             continue

@@ -14,9 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from rotor_monitor.config import Config, parse_config, parse_config_text, safe_load
+from rotor_monitor.config import Config, parse_recorded_config_text
 from rotor_monitor.errors import ConfigError
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError
@@ -27,7 +26,6 @@ CAMPBELL = "rotor_monitor_msgs/msg/CampbellDiagram"
 DIAGNOSTICS = "diagnostic_msgs/msg/DiagnosticArray"
 SPEED_TYPES = ("std_msgs/msg/Float64", "sensor_msgs/msg/JointState")
 LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
-OVERRIDES_MARK = "# ROS parameter overrides applied by rotor_monitor:"
 NS = 1_000_000_000
 NEAREST = 2  # nearest modes kept per sample
 K_KEYS = ("kxx_n_m", "kxy_n_m", "kyx_n_m", "kyy_n_m")
@@ -142,26 +140,6 @@ class SessionData:
         for i, name in enumerate(LEVEL_NAMES):
             out[name] = float(dt[self.level[:-1] == i].sum())
         return out
-
-
-def effective_config(text: str, source: str) -> Config:
-    """The recorded config, with the node's parameter overrides (stored as a trailing comment block)."""
-    config = parse_config_text(text, source=source)
-    if OVERRIDES_MARK not in text:
-        return config
-    block = text.split(OVERRIDES_MARK, 1)[1]
-    lines = [line[2:] if line.startswith("# ") else line.lstrip("#") for line in block.splitlines() if line.strip()]
-    try:
-        overrides = yaml.safe_load("\n".join(lines)) or {}
-    except yaml.YAMLError:
-        return config
-    if not isinstance(overrides, dict) or not isinstance(overrides.get("monitor"), dict):
-        return config
-    data = safe_load(text)  # the config module's loader (YAML 1.2 numbers such as 2.0e11)
-    section = dict(data.get("monitor") or {})
-    section.update(overrides["monitor"])
-    data["monitor"] = section
-    return parse_config(data, source=source, text=text)
 
 
 def _f(value: object) -> float:
@@ -361,7 +339,7 @@ def read_session(bag: Path) -> SessionData:
     note = ""
     if info.config_text:
         try:
-            config = effective_config(info.config_text, source=f"{bag} (recorded config)")
+            config = parse_recorded_config_text(info.config_text, source=f"{bag} (recorded config)")
         except ConfigError as exc:
             note = f"the recorded config does not parse with this version: {exc}"
     else:

@@ -11,7 +11,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rotor_monitor_msgs.msg import Alert as AlertMsg
 from rotor_monitor_msgs.msg import (
     BearingState,
@@ -23,6 +23,7 @@ from rotor_monitor_msgs.msg import (
 )
 from std_msgs.msg import Header
 
+from rotor_monitor.engine.diagnostics import Status
 from rotor_monitor.engine.state import Alert, Concern, CriticalProximity, Level, ModeView, MonitorState
 from rotor_monitor.physics.types import BearingCoefficients, Mode
 from rotor_monitor.physics.types import CriticalSpeed as CriticalSpeedValue
@@ -243,3 +244,12 @@ def diagnostic_status(
         hardware_id=hardware_id,
         values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()],
     )
+
+
+def diagnostic_array(statuses: Iterable[Status], stamp_ns: int) -> DiagnosticArray:
+    """/diagnostics of one report: the monitor's statuses (rotor_monitor.engine.diagnostics) at ``stamp_ns``."""
+    array = DiagnosticArray(
+        status=[diagnostic_status(s.name, s.level, s.message, s.hardware_id, s.values) for s in statuses]
+    )
+    array.header.stamp = stamp_msg(stamp_ns)
+    return array

@@ -24,8 +24,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from rotor_monitor import __version__
+from rotor_monitor.engine.diagnostics import SessionDiagnostics
 from rotor_monitor.engine.engine import MonitorEngine
-from rotor_monitor.engine.state import Alert, Concern, Level, MonitorState
+from rotor_monitor.engine.state import Alert, Level, MonitorState
 from rotor_monitor.errors import ConfigError, RotorMonitorError
 from rotor_monitor.ros import convert, qos
 from rotor_monitor.ros.params import (
@@ -44,12 +45,6 @@ from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 NODE_NAME = "rotor_monitor"
 STALE_CHECK_PERIOD_S = 0.1
 DRAIN_LIMIT = 50  # queued speed samples handled per callback before timers get their turn
-STATUS_TITLES = {
-    Concern.PROXIMITY: "critical speed proximity",
-    Concern.STABILITY: "stability",
-    Concern.SPEED_INPUT: "speed input",
-    "recording": "recording",
-}
 
 
 class RotorMonitorNode(Node):
@@ -109,27 +104,23 @@ class RotorMonitorNode(Node):
         self.engine = engine
         self._start_lookahead(engine)
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
-        self._set_bad_hold(settings)
         self._frame_id = settings.frame_id
-        self._status_prefix = f"{self.get_fully_qualified_name().lstrip('/')}: "
-
-        # Counters read by diagnostics (cheap ints; the callback only increments).
-        self._received = 0
-        self._decode_errors: dict[str, int] = {}
-        self._last_bad_reason = ""
-        self._last_speed_rad_s = float("nan")
-        self._last_sample_ns = 0
-        self._received_at_last_diag = 0
-        self._bad_at_last_diag = 0
-        self._last_diag_ns = time.monotonic_ns()
-        self._started_mono_ns = self._last_diag_ns
-        self._states_published = 0
         self._alerts_published = 0
         self._last_state: MonitorState | None = None
-        self._last_bad_mono_ns = -(2**62)
-        self._last_seq = 0
-        self._lost = 0
-        self._lost_at_last_diag = 0
+        # Diagnostics in the node's monotonic clock; the counters are cheap ints the callback bumps.
+        self._diagnostics = SessionDiagnostics(
+            node_name=self.get_fully_qualified_name(),
+            hardware_id=settings.hardware_id,
+            speed_topic=self.resolve_topic_name(settings.speed_topic),
+            speed_type=settings.speed_type,
+            speed_unit=settings.speed_unit,
+            joint_name=settings.joint_name if settings.speed_type != FLOAT64 else "",
+            stale_timeout_s=settings.config.monitor.stale_timeout_s,
+            bad_hold_s=self._bad_hold_s(settings),
+            started_ns=time.monotonic_ns(),
+            max_lag_s=settings.max_processing_lag_s,
+        )
+        self._counters = self._diagnostics.counters
 
         if settings.recording.enabled:
             self._recorder = self._start_recorder(settings)
@@ -169,10 +160,18 @@ class RotorMonitorNode(Node):
         if why:
             self.get_logger().warning(f"solving every sample inline (no lookahead worker: {why})")
 
-    def _set_bad_hold(self, settings: NodeSettings) -> None:
+    @staticmethod
+    def _bad_hold_s(settings: NodeSettings) -> float:
         """Speed input stays WARN this long after a bad sample (at least one diagnostics period)."""
-        hold_s = max(settings.config.monitor.bad_sample_hold_s, settings.diagnostics_period_s)
-        self._bad_hold_ns = int(hold_s * 1e9)
+        return max(settings.config.monitor.bad_sample_hold_s, settings.diagnostics_period_s)
+
+    def _apply_diagnostics_settings(self, settings: NodeSettings) -> None:
+        """The thresholds a parameter change may move (the speed input itself is read-only)."""
+        diag = self._diagnostics
+        diag.bad_hold_ns = int(self._bad_hold_s(settings) * 1e9)
+        diag.stale_timeout_s = settings.config.monitor.stale_timeout_s
+        diag.max_lag_s = settings.max_processing_lag_s
+        diag.hardware_id = settings.hardware_id
 
     def _check_unknown_overrides(self) -> None:
         """A parameter in --params-file / -p that this node does not know is an error, not ignored."""
@@ -226,12 +225,14 @@ class RotorMonitorNode(Node):
                 max_bag_duration_s=rec.max_bag_duration_s,
                 compression=rec.compression,
                 custom_data={
-                    "rotor_monitor.node": self.get_fully_qualified_name(),
+                    session_mod.NODE_KEY: self.get_fully_qualified_name(),
                     session_mod.SPEED_TOPIC_KEY: self.resolve_topic_name(settings.speed_topic),
                     session_mod.SPEED_TYPE_KEY: settings.speed_type,
                     session_mod.SPEED_UNIT_KEY: settings.speed_unit,
                     session_mod.JOINT_NAME_KEY: settings.joint_name,
                     session_mod.FRAME_ID_KEY: self._frame_id,
+                    session_mod.HARDWARE_ID_KEY: settings.hardware_id,
+                    session_mod.DIAGNOSTICS_PERIOD_KEY: repr(settings.diagnostics_period_s),
                 },
             )
         except (ValueError, OSError) as exc:
@@ -349,9 +350,10 @@ class RotorMonitorNode(Node):
         return done
 
     def _take_one(self) -> tuple[bytes, dict] | None:
-        """The next raw speed sample and its info from the subscription, or None (empty, or closed)."""
+        """The next raw speed sample and its info from the subscription, or None (empty, closed, or
+        shutting down: once SIGINT/SIGTERM took the context down, no further sample is begun)."""
         sub = self._subscription
-        if sub is None:
+        if sub is None or not self.context.ok():
             return None
         try:
             with sub.handle:
@@ -361,63 +363,66 @@ class RotorMonitorNode(Node):
 
     def _on_sample(self, cdr: bytes, info: dict, sample: SpeedSample | DecodeError | None = None) -> None:
         """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
-        self._received += 1
-        seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
-        if seq > 0:
-            # Gaps in the publisher's sequence numbers: samples lost before they reached this node
-            # (queue overflow when the node falls behind). A lower number: another publisher, resync.
-            gap = seq - self._last_seq - 1
-            if self._last_seq and 0 < gap < 1_000_000:
-                self._lost += gap
-            self._last_seq = seq
+        counters = self._counters
+        counters.received += 1
+        counters.sequence(info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0)
         try:
             if sample is None:
                 sample = self._decoder.decode(cdr)
             recorder = self._recorder
+            source_ns = _source_stamp(info)
             if recorder is not None:
                 # log time = reception; publish time = the stamp the engine uses, so replay reproduces it
-                recorder.write(
-                    self.speed_topic,
-                    info.get("received_timestamp", 0) or time.time_ns(),
-                    cdr,
-                    publish_time_ns=_source_stamp(info),
-                )
+                received_ns = info.get("received_timestamp", 0) or time.time_ns()
+                recorder.write(self.speed_topic, received_ns, cdr, publish_time_ns=source_ns)
             if isinstance(sample, DecodeError):
-                self._decode_errors[sample.kind] = self._decode_errors.get(sample.kind, 0) + 1
-                self._bad_sample(sample.reason)
+                if self._diagnostics.decode_error(sample.kind, sample.reason, time.monotonic_ns()):
+                    self.publish_diagnostics()
                 return
-            result = self.engine.process(_engine_stamp(sample, info), sample.speed_rad_s)
+            engine = self.engine
+            stamp = _engine_stamp(sample, info)
+            if engine.stale_before(stamp, sample.speed_rad_s):
+                # A silence longer than the stale timeout that the stale timer did not see end (the
+                # timer runs every STALE_CHECK_PERIOD_S): declared first, as the timer would have, so
+                # that every STALE is one declaration after one sample, which the replay repeats.
+                self._declare_stale()
+            result = engine.process(stamp, sample.speed_rad_s)
             if not isinstance(result, MonitorState):
                 self._bad_sample(f"{result.kind}: {result.reason}")
                 return
             self._last_state = result
-            self._last_speed_rad_s = result.speed_raw_rad_s
-            self._last_sample_ns = result.stamp_ns
-            # serialize once: the same CDR goes to the publisher and to the recording
+            # Serialize once: the same CDR goes to the recording and to the publisher. Recorded first, so
+            # that a sample in the bag has its state there too even if the publish fails (at shutdown).
             state_cdr = rotor_state_cdr(result, self._frame_id)
-            self._state_pub.publish(state_cdr)
-            self._states_published += 1
+            now_ns = time.time_ns()
             if recorder is not None:
-                recorder.write(self._state_pub.topic_name, time.time_ns(), state_cdr)
+                recorder.write(self._state_pub.topic_name, now_ns, state_cdr)
+            self._publish(self._state_pub, state_cdr)
+            counters.published(result, time.monotonic_ns(), now_ns - source_ns if source_ns else None)
             if result.events:
                 for alert in result.events:
                     self._publish_alert(alert, int(result.level))
                 self.publish_diagnostics()
         except Exception as exc:  # a bug must not stop the monitor: count it, say it, go on
-            self._decode_errors["internal_error"] = self._decode_errors.get("internal_error", 0) + 1
-            self._last_bad_reason = f"internal error: {exc!r}"
+            counters.decode_errors["internal_error"] = counters.decode_errors.get("internal_error", 0) + 1
+            counters.last_bad_reason = f"internal error: {exc!r}"
             self.get_logger().error(f"speed sample failed: {exc!r}", throttle_duration_sec=5.0)
 
     def _bad_sample(self, reason: str) -> None:
         """Note a bad sample; the first one after a clean spell is reported on diagnostics at once."""
-        self._last_bad_reason = reason
-        now = time.monotonic_ns()
-        fresh = now - self._last_bad_mono_ns > self._bad_hold_ns
-        self._last_bad_mono_ns = now
-        if fresh:
+        if self._diagnostics.bad_sample(reason, time.monotonic_ns()):
             self.publish_diagnostics()
 
     # ------------------------------------------------------------------ publishing
+
+    def _publish(self, publisher: Any, data: Any) -> None:
+        """Publish; once SIGINT/SIGTERM took the context (and the publisher) down, the sample in hand
+        still goes to the recording whole, so a failed publish is no error then."""
+        try:
+            publisher.publish(data)
+        except Exception:
+            if self.context.ok():
+                raise
 
     def _order_label(self, order: float) -> str:
         for watched in self.settings.config.monitor.watched_orders:
@@ -430,10 +435,10 @@ class RotorMonitorNode(Node):
             overall_level = int(max(self.engine.levels().values(), default=Level.OK))
         label = self._order_label(alert.critical.order) if alert.critical is not None else ""
         cdr = alert_cdr(alert, overall_level, label, self._frame_id)
-        self._alert_pub.publish(cdr)
-        self._alerts_published += 1
-        if self._recorder is not None:
+        if self._recorder is not None:  # recorded first, as the state (see _on_sample)
             self._recorder.write(self._alert_pub.topic_name, time.time_ns(), cdr)
+        self._publish(self._alert_pub, cdr)
+        self._alerts_published += 1
 
     def publish_campbell(self) -> None:
         """The Campbell diagram of the current config (transient-local: late joiners get it)."""
@@ -452,158 +457,68 @@ class RotorMonitorNode(Node):
             required_margins_pct=[margins.get(id(c), float("nan")) for c in criticals],
             frame_id=self._frame_id,
         )
-        self._campbell_pub.publish(msg)
         if self._recorder is not None:
             self._recorder.write(self._campbell_pub.topic_name, time.time_ns(), serialize_message(msg))
+        self._publish(self._campbell_pub, msg)
 
     def _check_stale(self) -> None:
+        """The stale timer: STALE when no accepted sample has arrived for the stale timeout.
+
+        STALE means that no sample arrived, never that the node is behind: every sample already
+        queued is taken first. The decision is the one thing the wall clock decides about the
+        engine's state; it is recorded as the STALE_INPUT alert (stamped last sample + timeout),
+        from which the replay repeats it after the same sample.
+        """
         try:
-            alerts = self.engine.check_stale(self.get_clock().now().nanoseconds)
-            if alerts:
-                for alert in alerts:
-                    self._publish_alert(alert)
-                self.publish_diagnostics()
+            engine = self.engine
+            if engine.stale or engine.last_stamp_ns is None:
+                return
+            timeout_ns = engine.stale_timeout_ns
+            counters = self._counters
+            while True:
+                arrived = counters.last_accepted_ns
+                if arrived is not None and time.monotonic_ns() - arrived <= timeout_ns:
+                    return
+                if self.drain_speed(DRAIN_LIMIT) == 0:
+                    break
+            if engine is self.engine and not engine.stale:
+                self._declare_stale()
         except Exception as exc:
             self.get_logger().error(f"stale check failed: {exc!r}", throttle_duration_sec=5.0)
+
+    def _declare_stale(self) -> None:
+        alerts = self.engine.declare_stale()
+        if alerts:
+            for alert in alerts:
+                self._publish_alert(alert)
+            self.publish_diagnostics()
 
     def diagnostic_array(self) -> DiagnosticArray:
         """One status per concern (proximity, stability, speed input, recording)."""
         engine = self.engine
-        levels = engine.levels()
-        active = engine.active_alerts()
-        hw = self.settings.hardware_id
-        now_wall = time.monotonic_ns()
-        period_s = max((now_wall - self._last_diag_ns) / 1e9, 1e-9)
-        state = self._last_state
-
-        def messages(concern: str) -> str:
-            texts = [a.message for a in active if a.concern == concern]
-            return "; ".join(texts) if texts else "OK"
-
-        statuses = []
-        # Critical-speed proximity.
-        values: dict[str, object] = {"speed_rad_s": self._last_speed_rad_s}
-        if state is not None:
-            values["speed_filtered_rad_s"] = state.speed_filtered_rad_s
-            values["acceleration_rad_s2"] = state.acceleration_rad_s2
-            for side, prox in (("below", state.critical_below), ("above", state.critical_above)):
-                if prox is not None:
-                    values[f"critical_{side}_rad_s"] = prox.critical.speed_rad_s
-                    values[f"critical_{side}_order"] = prox.order_label
-                    values[f"critical_{side}_margin_pct"] = prox.actual_margin_pct
-                    values[f"critical_{side}_required_margin_pct"] = prox.required_margin_pct
-        values["watched_critical_speeds_rad_s"] = ", ".join(
-            f"{w.critical.speed_rad_s:.2f}" for w in getattr(engine, "watched_criticals", ())
-        )
-        values["active_alerts"] = ", ".join(a.code for a in active if a.concern == Concern.PROXIMITY)
-        statuses.append(
-            self._status(
-                Concern.PROXIMITY, levels.get(Concern.PROXIMITY, Level.OK), messages(Concern.PROXIMITY), hw, values
-            )
-        )
-        # Stability.
-        values = {
-            "min_log_decrement": state.min_log_decrement if state is not None else float("nan"),
-            "instability_onset_rad_s": convert.nan_if_none(engine.campbell.instability_onset_rad_s),
-            "model_applies": state.model_applies if state is not None else False,
-            "model_note": state.model_note if state is not None else "no sample yet",
-            "active_alerts": ", ".join(a.code for a in active if a.concern == Concern.STABILITY),
-        }
-        statuses.append(
-            self._status(
-                Concern.STABILITY, levels.get(Concern.STABILITY, Level.OK), messages(Concern.STABILITY), hw, values
-            )
-        )
-        # Speed input.
-        rejections = engine.rejection_counts()
-        bad_total = sum(rejections.values()) + sum(self._decode_errors.values())
-        bad_recent = bad_total - self._bad_at_last_diag
-        rate_hz = (self._received - self._received_at_last_diag) / period_s
-        level = levels.get(Concern.SPEED_INPUT, Level.OK)
-        message = messages(Concern.SPEED_INPUT)
-        if time.monotonic_ns() - self._last_bad_mono_ns <= self._bad_hold_ns:
-            level = max(level, Level.WARN)
-            kinds = {**rejections, **self._decode_errors}
-            message = (
-                f"bad speed samples: {bad_recent} since the last report ("
-                + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
-                + f" in all); last: {self._last_bad_reason}"
-                + ("" if message == "OK" else f"; {message}")
-            )
-        lost_recent = self._lost - self._lost_at_last_diag
-        if lost_recent > 0:
-            level = max(level, Level.WARN)
-            text = f"{lost_recent} speed samples lost since the last report (the node falls behind the input rate)"
-            message = text if message == "OK" else f"{message}; {text}"
-        if self._received == 0 and level == Level.OK:
-            # Never sampled: STALE (no data) once the stale timeout has passed since start, as after
-            # a silence, so a dashboard does not show OK for a pump nobody is watching. Diagnostics
-            # only: the engine's alerts stay those of the samples, which a replay reproduces.
-            silent_s = (now_wall - self._started_mono_ns) / 1e9
-            if silent_s > self.settings.config.monitor.stale_timeout_s:
-                level = Level.STALE
-                message = f"no speed sample received in {silent_s:.0f} s since start"
-            else:
-                message = "no speed sample received yet"
-        values = {
-            "topic": self.speed_topic,
-            "type": self.settings.speed_type,
-            "unit": self.settings.speed_unit,
-            "rate_hz": rate_hz,
-            "samples_received": self._received,
-            "samples_accepted": engine.samples_accepted,
-            "samples_bad": bad_total,
-            "samples_lost": self._lost,
-            "states_published": self._states_published,
-            "last_speed_rad_s": self._last_speed_rad_s,
-            "last_sample_age_s": (
-                (self.get_clock().now().nanoseconds - self._last_sample_ns) / 1e9
-                if self._last_sample_ns
-                else float("nan")
-            ),
-            "last_bad_reason": self._last_bad_reason,
-        }
-        for kind, count in sorted({**rejections, **self._decode_errors}.items()):
-            values[f"bad_{kind}"] = count
         ahead = engine.lookahead_counts() if hasattr(engine, "lookahead_counts") else {}
-        values["lookahead_worker"] = ("running" if ahead.get("alive") else "stopped") if ahead else "off"
-        values["samples_solved_ahead"] = ahead.get("hits", 0)
+        extra: dict[str, object] = {
+            "lookahead_worker": ("running" if ahead.get("alive") else "stopped") if ahead else "off",
+            "samples_solved_ahead": ahead.get("hits", 0),
+        }
         if ahead and not ahead.get("alive") and not self._lookahead_stopped_logged:
             self._lookahead_stopped_logged = True
             self.get_logger().warning("the lookahead worker stopped: solving every sample in the node from now on")
-        if self.settings.speed_type != FLOAT64:
-            values["joint_name"] = self.settings.joint_name
-        statuses.append(self._status(Concern.SPEED_INPUT, level, message, hw, values))
-        # Recording.
-        if self._recorder is None:
-            statuses.append(self._status("recording", Level.OK, "recording off", hw, {"enabled": False}))
-        else:
-            st = self._recorder.status
-            values = {
-                "enabled": True,
-                "path": str(st.path),
-                "messages_written": getattr(st, "messages_written", 0),
-                "bytes_written": getattr(st, "bytes_written", 0),
-                "messages_dropped": getattr(st, "messages_dropped", 0),
-            }
-            statuses.append(self._status("recording", Level.OK if st.ok else Level.ERROR, st.message, hw, values))
-        self._received_at_last_diag = self._received
-        self._bad_at_last_diag = bad_total
-        self._lost_at_last_diag = self._lost
-        self._last_diag_ns = now_wall
-        array = DiagnosticArray(status=statuses)
-        array.header.stamp = self.get_clock().now().to_msg()
-        return array
-
-    def _status(self, concern: str, level: int, message: str, hw: str, values: dict[str, object]) -> Any:
-        return convert.diagnostic_status(self._status_prefix + STATUS_TITLES[concern], level, message, hw, values)
+        statuses = self._diagnostics.statuses(
+            engine,
+            self._last_state,
+            time.monotonic_ns(),
+            recording=self._recorder.status if self._recorder is not None else None,
+            extra_input_values=extra,
+        )
+        return convert.diagnostic_array(statuses, self.get_clock().now().nanoseconds)
 
     def publish_diagnostics(self) -> None:
         try:
             msg = self.diagnostic_array()
-            self._diag_pub.publish(msg)
             if self._recorder is not None:
                 self._recorder.write(self._diag_pub.topic_name, time.time_ns(), serialize_message(msg))
+            self._publish(self._diag_pub, msg)
         except Exception as exc:
             self.get_logger().error(f"diagnostics failed: {exc!r}", throttle_duration_sec=5.0)
 
@@ -634,7 +549,7 @@ class RotorMonitorNode(Node):
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings = settings
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
-        self._set_bad_hold(settings)
+        self._apply_diagnostics_settings(settings)
         if rebuild:
             old, self.engine = self.engine, engine
             with contextlib.suppress(Exception):

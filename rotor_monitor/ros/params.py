@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from rotor_monitor.config import (
+    OVERRIDES_MARK,
     Config,
     MonitorConfig,
     WatchedOrder,
@@ -26,6 +27,7 @@ from rotor_monitor.config import (
     parse_config,
     safe_load,
 )
+from rotor_monitor.engine.diagnostics import MAX_PROCESSING_LAG_S
 from rotor_monitor.errors import ConfigError
 from rotor_monitor.ros.speed_input import JOINT_STATE, SPEED_TYPES, SPEED_UNITS
 
@@ -42,6 +44,11 @@ BASIC_PARAMETERS: dict[str, tuple[Any, str]] = {
     "joint_name": ("", "joint whose velocity is the pump speed (sensor_msgs/msg/JointState input)"),
     "speed_unit": ("rad/s", "unit of the speed input: " + ", ".join(SPEED_UNITS)),
     "diagnostics_period_s": (1.0, "period of /diagnostics (s); also sent at once on a level change"),
+    "max_processing_lag_s": (
+        MAX_PROCESSING_LAG_S,
+        "speed input WARN (PROCESSING_LAG) when a state goes out later than this after its sample's"
+        " source stamp (s); diagnostics only",
+    ),
     "hardware_id": ("", "diagnostics hardware_id ('' = the namespace, or the rotor name at the root)"),
     "frame_id": ("", "header.frame_id of the published messages"),
     "recording.enabled": (True, "record the session (speed input, state, alerts, campbell, diagnostics)"),
@@ -75,6 +82,7 @@ class NodeSettings:
     joint_name: str
     speed_unit: str
     diagnostics_period_s: float
+    max_processing_lag_s: float
     hardware_id: str
     frame_id: str
     recording: RecordingSettings
@@ -185,7 +193,7 @@ def effective_config_text(config: Config, overrides: Mapping[str, Any]) -> str:
         return config.source_text
     shown = yaml.safe_dump({"monitor": dict(overrides)}, sort_keys=True, default_flow_style=False)
     block = "".join(f"# {line}\n" for line in shown.splitlines())
-    return f"{config.source_text.rstrip()}\n# ROS parameter overrides applied by rotor_monitor:\n{block}"
+    return f"{config.source_text.rstrip()}\n{OVERRIDES_MARK}\n{block}"
 
 
 def load_rotor_config(values: Mapping[str, Any]) -> Config:
@@ -207,6 +215,7 @@ def settings_from_values(values: Mapping[str, Any], config: Config | None = None
     speed_topic = _string(values, "speed_topic", empty=False)
     speed_unit = _string(values, "speed_unit", SPEED_UNITS)
     period = _number(values, "diagnostics_period_s", positive=True, upper=3600.0)
+    max_lag = _number(values, "max_processing_lag_s", positive=True, upper=3600.0)
     hardware_id = _string(values, "hardware_id")
     frame_id = _string(values, "frame_id")
     max_size = values["recording.max_bag_size_bytes"]
@@ -233,6 +242,7 @@ def settings_from_values(values: Mapping[str, Any], config: Config | None = None
         joint_name=joint_name,
         speed_unit=speed_unit,
         diagnostics_period_s=period,
+        max_processing_lag_s=max_lag,
         hardware_id=hardware_id,
         frame_id=frame_id,
         recording=recording,

@@ -11,6 +11,7 @@ once every ``executor_period_s``, and whenever it finds a speed sample ready it 
 from __future__ import annotations
 
 import contextlib
+import signal
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -83,3 +84,19 @@ def _spin_once(executor: Any, context: Any, timeout_s: float) -> bool:
             return False
         raise
     return True
+
+
+def end_between_samples() -> None:
+    """Make SIGINT end the spin between two samples, never inside one. Call before ``rclpy.init``.
+
+    rclpy's handler shuts the context down (the spin then returns and the nodes close their
+    recordings) and chains to the handler that was there before it, by default Python's, which raises
+    KeyboardInterrupt wherever the main thread is: inside a sample that could leave the sample in the
+    bag without its state, which the replay of the bag then has one more of. This puts a handler that
+    does nothing in Python's place, so the context shutdown is all SIGINT does (SIGTERM already is).
+    """
+    signal.signal(signal.SIGINT, _ignore)
+
+
+def _ignore(signum: int, frame: object) -> None:
+    """SIGINT after rclpy's own handler: nothing more to do."""

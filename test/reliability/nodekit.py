@@ -168,3 +168,37 @@ def bag_counts(bag: Path) -> dict[str, int]:
 
 def bag_bytes(bag: Path) -> int:
     return sum(p.stat().st_size for p in bag.glob("*.mcap"))
+
+
+# --------------------------------------------------------------------------- stalls
+
+
+def stall_thread(tid: int, seconds: float) -> float:
+    """Stop one thread of another process for ``seconds`` and let it go on; return how long it stood.
+
+    ptrace(PTRACE_SEIZE) + PTRACE_INTERRUPT stops just that thread (SIGSTOP would stop the whole
+    process, Fast DDS's receive threads with it, whose shared-memory port another participant's
+    watchdog then declares dead within a second). The main thread of a node (tid = pid) is where it
+    takes and processes samples, so stopping it is a node that falls behind while DDS goes on
+    queueing its input: a real stall of the node, not a slow host. Needs root (or CAP_SYS_PTRACE).
+    """
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.ptrace.argtypes = [ctypes.c_long, ctypes.c_long, ctypes.c_void_p, ctypes.c_void_p]
+    seize, interrupt, detach, wall = 0x4206, 0x4207, 17, 0x40000000
+
+    def call(request: int, what: str) -> None:
+        if libc.ptrace(request, tid, None, None) != 0:
+            err = ctypes.get_errno()
+            raise OSError(err, f"ptrace {what} of thread {tid}: {os.strerror(err)}")
+
+    call(seize, "seize")
+    try:
+        call(interrupt, "interrupt")
+        os.waitpid(tid, wall)
+        start = time.monotonic()
+        time.sleep(seconds)
+        return time.monotonic() - start
+    finally:
+        call(detach, "detach")

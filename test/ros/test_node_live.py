@@ -135,7 +135,9 @@ def run_up(ns, node_a, node_b):
     )  # fmt: skip
     assert sim.wait(120) == 0, sim.tail()
     probe.wait_for("STALE_INPUT", 20, stream="stdout")  # the node notices the silence after 1 s
-    probe.wait_for(r'"level": 3, "name": "rotor_monitor: speed input"', 10, stream="stdout")  # and says so
+    # and says so (not the STALE of a node that had no sample yet, before the run-up)
+    probe.wait_for(r'"level": 3, "name": "rotor_monitor: speed input", "message": "no speed sample for', 10,
+                   stream="stdout")  # fmt: skip
     probe.stop()
     return probe, sim
 
@@ -473,3 +475,60 @@ def test_sigint_stops_both_nodes_cleanly(node_a, node_b):
     for proc in (node_a, node_b):
         assert proc.stop(signal.SIGINT, 30) == 0, proc.tail()
         assert "Traceback" not in proc.stderr, proc.tail()
+
+
+# --------------------------------------------------------------------------- replayed diagnostics
+
+
+def _node_a_bag(ns) -> Path:
+    from rotor_monitor.recording.bagmeta import read_metadata
+    from rotor_monitor.recording.session import NODE_KEY
+
+    bags = [b for b in (ns.workdir / "bags").iterdir() if (read_metadata(b) or {}).get("custom_data", {}).get(
+        NODE_KEY) == "/rotor_monitor"]  # fmt: skip
+    assert len(bags) == 1, bags
+    return bags[0]
+
+
+def _bag_statuses(bag: Path) -> dict[str, list]:
+    from rotor_monitor.recording.replay import DIAGNOSTICS, decoded_topic
+
+    out: dict[str, list] = {}
+    for array in decoded_topic(bag, DIAGNOSTICS):
+        for s in array.status:
+            out.setdefault(s.name, []).append(s)
+    return out
+
+
+def test_a_replay_writes_and_publishes_the_node_s_diagnostics(ns, node_a, tmp_path):
+    """After the nodes stopped: node A's recorded session (a run-up with its alerts, a silence, NaN /
+    infinite / out-of-range samples, silences) replayed. The output bag carries the statuses the node
+    published, with the same names, hardware_id and keys, the same sequence of levels of every
+    concern, the bad samples and the STALE spells; ``replay --publish`` publishes them on /diagnostics."""
+    from rotor_monitor.recording.replay import replay
+
+    assert not node_a.alive()
+    bag = _node_a_bag(ns)
+    out = tmp_path / "replayed"
+    replay(bag, output=out, progress=False)
+    live, replayed = _bag_statuses(bag), _bag_statuses(out)
+    assert set(live) == set(replayed) == {PROX, "rotor_monitor: stability", INPUT, "rotor_monitor: recording"}
+    for name in live:
+        assert {s.hardware_id for s in live[name]} == {s.hardware_id for s in replayed[name]}, name
+        keys = {kv.key for s in live[name] for kv in s.values}
+        assert keys == {kv.key for s in replayed[name] for kv in s.values}, name
+        if name != "rotor_monitor: recording":  # the node's recording, then the replay's output
+            levels = (dedup([s.level for s in live[name]]), dedup([s.level for s in replayed[name]]))
+            assert levels[0] == levels[1], (name, levels)
+    input_levels = dedup([s.level for s in replayed[INPUT]])
+    assert 3 in input_levels and 1 in input_levels, input_levels  # STALE spells, bad samples
+    bad = [s for s in replayed[INPUT] if "bad speed samples" in s.message]
+    assert bad and "nan" in bad[0].message, [s.message for s in replayed[INPUT]]
+    # replay --publish: the same statuses on /diagnostics, for a dashboard.
+    probe = ns.probe(DIAG, name="probe_replay_diag")
+    player = ns.rotor_monitor("replay", str(bag), "--publish", "--rate", "20", "--no-output", name="replay_publish")
+    assert player.wait(120) == 0, player.tail()
+    probe.wait_for(r'"name": "rotor_monitor: speed input", "message": "bad speed samples', 20, stream="stdout")
+    probe.stop()
+    published = statuses(messages(probe, "/diagnostics"), PROX)
+    assert dedup([s["level"] for s in published]) == dedup([int(s.level) for s in replayed[PROX]])

@@ -157,6 +157,8 @@ def test_monitor_parameters_override_thresholds(config):
         ({"speed_topic": ""}, "speed_topic = '': expected a non-empty string"),
         ({"diagnostics_period_s": 0.0}, "diagnostics_period_s = 0.0: expected a positive number"),
         ({"diagnostics_period_s": "1"}, "diagnostics_period_s = '1': expected a finite number"),
+        ({"max_processing_lag_s": 0.0}, "max_processing_lag_s = 0.0: expected a positive number"),
+        ({"max_processing_lag_s": float("nan")}, "max_processing_lag_s = nan: expected a finite number"),
         ({"recording__enabled": 1}, "recording.enabled = 1: expected true or false"),
         ({"recording__compression": "gzip"}, "recording.compression = 'gzip': expected one of none, zstd, lz4"),
         ({"recording__max_bag_size_bytes": -5}, "recording.max_bag_size_bytes = -5"),
