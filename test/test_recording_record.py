@@ -14,6 +14,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
+from test.rosbag2_qos import bag_qos_problems, decode_metadata_file
+
 REPO = Path(__file__).resolve().parent.parent
 VENV_BIN = Path(sys.executable).parent
 
@@ -77,6 +79,10 @@ def test_record_command_records_discovered_types_and_qos(tmp_path):
     assert speed_qos["reliability"] == "best_effort"  # (DDS discovery does not carry the depth)
     latched_qos = topics["/latched"]["topic_metadata"]["offered_qos_profiles"][0]
     assert latched_qos["durability"] == "transient_local"
+    problems = bag_qos_problems(out)  # rosbag2's reading, metadata.yaml and every MCAP channel
+    assert problems == [], problems
+    chatter = decode_metadata_file(out)[1]["/chatter"]
+    assert [(q.reliability, q.durability, q.liveliness) for q in chatter] == [(1, 2, 1)]  # reliable volatile automatic
 
     with AnyReader([out]) as reader:
         got: dict[str, list] = {}

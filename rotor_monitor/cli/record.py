@@ -46,9 +46,8 @@ def message_class(msgtype: str) -> type:
 
 
 def _qos_yaml(infos: list) -> str:
-    """The publishers' offered QoS as rosbag2 stores it (one profile per publisher)."""
-    import yaml
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
+    """The publishers' offered QoS as rosbag2 stores it (one profile per publisher, version-9 names)."""
+    from rotor_monitor.recording.bagmeta import normalize_qos_yaml
 
     def duration(d: object) -> dict[str, int]:
         ns = int(getattr(d, "nanoseconds", 0))
@@ -56,29 +55,23 @@ def _qos_yaml(infos: list) -> str:
             return {"sec": 9223372036, "nsec": 854775807}
         return {"sec": ns // 10**9, "nsec": ns % 10**9}
 
-    def name(value: object, enum: type) -> str:
-        try:
-            return enum(value).name.lower()
-        except ValueError:
-            return "unknown"
-
     profiles = []
     for info in infos:
         q = info.qos_profile
         profiles.append(
-            {
-                "history": name(q.history, HistoryPolicy),
+            {  # rclpy's policies are rmw's enum numbers; normalize_qos_yaml names them
+                "history": int(q.history),
                 "depth": int(q.depth),
-                "reliability": name(q.reliability, ReliabilityPolicy),
-                "durability": name(q.durability, DurabilityPolicy),
+                "reliability": int(q.reliability),
+                "durability": int(q.durability),
                 "deadline": duration(q.deadline),
                 "lifespan": duration(q.lifespan),
-                "liveliness": name(q.liveliness, LivelinessPolicy),
+                "liveliness": int(q.liveliness),
                 "liveliness_lease_duration": duration(q.liveliness_lease_duration),
                 "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
             }
         )
-    return yaml.safe_dump(profiles, sort_keys=False).strip() if profiles else ""
+    return normalize_qos_yaml(profiles)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -2,6 +2,9 @@
 
 Written by the recorder at session start, at each split, periodically and on close, and by
 ``bag repair`` from what the MCAP files hold, so that every bag directory has a current one.
+Offered QoS goes through normalize_qos_yaml on every way into a bag (recorder, ``record``,
+``replay``, ``bag repair``), so that both metadata.yaml and the MCAP channels hold rosbag2's
+version-9 form.
 """
 
 from __future__ import annotations
@@ -54,7 +57,8 @@ def qos_profile_yaml(
 ) -> str:
     """One offered QoS profile as rosbag2 (Jazzy) stores it in channel metadata: a YAML list string.
 
-    Deadline, lifespan and liveliness lease duration are rmw's "infinite" defaults.
+    Deadline, lifespan and liveliness lease duration are rmw's "infinite" defaults; the policies go
+    through normalize_qos_yaml (version-9 names).
     """
     profile = {
         "history": history,
@@ -67,7 +71,112 @@ def qos_profile_yaml(
         "liveliness_lease_duration": dict(_INFINITE),
         "avoid_ros_namespace_conventions": False,
     }
-    return yaml.safe_dump([profile], sort_keys=False, default_flow_style=False).strip()
+    return normalize_qos_yaml([profile])
+
+
+# rosbag2's version-9 QoS names (rmw's qos_string_conversions), by rmw enum value (rmw/types.h).
+# Values without a name (the UNKNOWNs, bad numbers) have no v9 form.
+_HISTORY_NAMES = {0: "system_default", 1: "keep_last", 2: "keep_all"}
+_RELIABILITY_NAMES = {0: "system_default", 1: "reliable", 2: "best_effort", 4: "best_available"}
+_DURABILITY_NAMES = {0: "system_default", 1: "transient_local", 2: "volatile", 4: "best_available"}
+# 2 is MANUAL_BY_NODE: deprecated, and rmw gives it no name (rosbag2 cannot write it in version 9);
+# rmw's deprecation note names MANUAL_BY_TOPIC as its replacement.
+_LIVELINESS_NAMES = {
+    0: "system_default", 1: "automatic", 2: "manual_by_topic", 3: "manual_by_topic", 5: "best_available",
+}  # fmt: skip
+_LIVELINESS_ALIASES = {"manual_by_node": "manual_by_topic"}
+_DEFAULT_DEPTH = 10
+_INT_MAX = 2**31 - 1  # rosbag2 reads depth as a C int
+_UINT64_MAX = 2**64 - 1  # and durations as uint64
+
+
+def _policy(value: object, names: dict[int, str], aliases: dict[str, str] | None = None) -> str:
+    """One policy as its v9 name: from an rmw enum number (v8 form, also as a digit string or a
+    rosbags enum) or a name in any case; "system_default" for anything else."""
+    value = getattr(value, "value", value)  # rosbags' Qos* enums
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text.isascii() and text.isdigit():
+            value = int(text)
+        elif text in names.values():
+            return text
+        else:
+            return (aliases or {}).get(text, "system_default")
+    if isinstance(value, int) and not isinstance(value, bool):
+        return names.get(value, "system_default")
+    return "system_default"
+
+
+def _count(value: object, limit: int) -> int | None:
+    """A non-negative integer up to limit (also from a digit string), else None."""
+    if isinstance(value, str) and value.strip().isascii() and value.strip().isdigit():
+        value = int(value.strip())
+    if isinstance(value, int) and not isinstance(value, bool) and 0 <= value <= limit:
+        return value
+    return None
+
+
+def _duration(value: object) -> dict[str, int]:
+    """{sec, nsec} as rosbag2 reads it (two uint64); rmw's "infinite" if unreadable."""
+    if hasattr(value, "_asdict"):  # rosbags' QosTime
+        value = value._asdict()
+    if isinstance(value, dict):
+        sec, nsec = _count(value.get("sec"), _UINT64_MAX), _count(value.get("nsec"), _UINT64_MAX)
+        if sec is not None and nsec is not None:
+            return {"sec": sec, "nsec": nsec}
+    return dict(_INFINITE)
+
+
+def _v9_profile(item: object) -> dict | None:
+    """One profile in the v9 form, or None if it is not a mapping at all."""
+    if hasattr(item, "_asdict"):  # rosbags.interfaces.Qos
+        item = item._asdict()
+    if not isinstance(item, dict):
+        return None
+    depth = _count(item.get("depth"), _INT_MAX)
+    avoid = item.get("avoid_ros_namespace_conventions")
+    return {
+        "history": _policy(item.get("history"), _HISTORY_NAMES),
+        "depth": _DEFAULT_DEPTH if depth is None else depth,
+        "reliability": _policy(item.get("reliability"), _RELIABILITY_NAMES),
+        "durability": _policy(item.get("durability"), _DURABILITY_NAMES),
+        "deadline": _duration(item.get("deadline")),
+        "lifespan": _duration(item.get("lifespan")),
+        "liveliness": _policy(item.get("liveliness"), _LIVELINESS_NAMES, _LIVELINESS_ALIASES),
+        "liveliness_lease_duration": _duration(item.get("liveliness_lease_duration")),
+        "avoid_ros_namespace_conventions": avoid if isinstance(avoid, bool) else False,
+    }
+
+
+def normalize_qos_yaml(value: object) -> str:
+    """Offered QoS profiles in rosbag2's version-9 form (the text qos_profile_yaml writes).
+
+    value: an offered_qos_profiles YAML string, or its parsed list (of mappings or rosbags Qos),
+    with policies as names (v9) or rmw enum numbers (v8 and earlier), or both mixed. rosbag2
+    (qos.cpp, Jazzy) takes a profile whose history is a number as version 8 and reads the other
+    policies as numbers; otherwise it reads them by name, and a number there becomes UNKNOWN for
+    ``ros2 bag play``. The version-9 form (names only) is what it writes itself. Bad input never
+    raises: a policy with no name (UNKNOWN, out of range, garbage) becomes ``system_default`` (the
+    middleware's default), MANUAL_BY_NODE liveliness (deprecated, nameless) ``manual_by_topic``, a
+    bad depth 10, a bad duration rmw's "infinite", a bad flag false; an entry that is not a
+    mapping is dropped, and unreadable text or a non-list gives "" (no profiles).
+    """
+    if isinstance(value, str):
+        return _normalized_text(value)
+    items = value if isinstance(value, (list, tuple)) else []
+    profiles = [p for p in map(_v9_profile, items) if p is not None]
+    return yaml.safe_dump(profiles, sort_keys=False, default_flow_style=False).strip() if profiles else ""
+
+
+@functools.lru_cache(maxsize=256)
+def _normalized_text(text: str) -> str:
+    if not text or not text.strip():
+        return ""
+    try:
+        value = _safe_load(text)
+    except (yaml.YAMLError, RecursionError, ValueError):
+        return ""
+    return normalize_qos_yaml(value if isinstance(value, list) else [])
 
 
 #: libyaml's emitter with PyYAML's safe representer when PyYAML has it (the same text, several
@@ -128,7 +237,7 @@ def render_metadata(
                     "name": t.name,
                     "type": t.msgtype,
                     "serialization_format": t.serialization_format,
-                    "offered_qos_profiles": _qos_profiles(t.offered_qos),
+                    "offered_qos_profiles": _qos_profiles(normalize_qos_yaml(t.offered_qos)),
                     "type_description_hash": t.type_hash,
                 },
                 "message_count": int(count),

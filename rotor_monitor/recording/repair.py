@@ -29,6 +29,7 @@ from rotor_monitor.recording.bagmeta import (
     METADATA_FILE,
     FileInfo,
     TopicInfo,
+    normalize_qos_yaml,
     qos_profile_yaml,
     read_metadata,
     render_metadata,
@@ -195,10 +196,18 @@ def _topic_infos(scan_channels: dict[int, Channel], scan_schemas: dict[int, Sche
             name=channel.topic,
             msgtype=msgtype,
             type_hash=type_hash,
-            offered_qos=channel.metadata.get("offered_qos_profiles", "") or qos_profile_yaml(),
+            offered_qos=normalize_qos_yaml(channel.metadata.get("offered_qos_profiles", "")) or qos_profile_yaml(),
             serialization_format=channel.message_encoding or "cdr",
         )
     return infos
+
+
+def _channel_metadata(metadata: dict[str, str]) -> dict[str, str]:
+    """A torn channel's metadata for the rewritten file: its offered QoS in rosbag2's version-9
+    form (older recordings and foreign writers put rmw's numbers there), the rest as it was."""
+    out = dict(metadata)
+    out["offered_qos_profiles"] = normalize_qos_yaml(out.get("offered_qos_profiles", "")) or qos_profile_yaml()
+    return out
 
 
 def _rewrite(records: list, target: Path, compression: str) -> None:
@@ -227,7 +236,7 @@ def _rewrite(records: list, target: Path, compression: str) -> None:
                         schema_ids[record.schema_id] = writer.register_schema(s.name, s.encoding, s.data)
                     sid = schema_ids[record.schema_id]
                 channel_ids[record.id] = writer.register_channel(
-                    record.topic, record.message_encoding, sid, dict(record.metadata)
+                    record.topic, record.message_encoding, sid, _channel_metadata(record.metadata)
                 )
         messages = sorted((r for r in records if isinstance(r, Message)), key=lambda m: m.log_time)
         for m in messages:

@@ -25,7 +25,7 @@ from pathlib import Path
 from rotor_monitor import __version__
 from rotor_monitor.config import Config, load_config, parse_config_text
 from rotor_monitor.errors import RotorMonitorError
-from rotor_monitor.recording.bagmeta import read_metadata
+from rotor_monitor.recording.bagmeta import normalize_qos_yaml, read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
 from rotor_monitor.recording.session import (
@@ -75,7 +75,7 @@ class SpeedInput:
     unit: str
     joint_name: str
     count: int
-    offered_qos: str = ""
+    offered_qos: str = ""  # the input topic's offered QoS, rosbag2 version-9 text
 
 
 @dataclass
@@ -214,10 +214,8 @@ def choose_speed_input(
     if msgtype == JOINT_STATE and not joint:
         raise ReplayError(f"{chosen[0].topic} is sensor_msgs/msg/JointState: give the joint with --joint-name")
     qos = ""
-    with contextlib.suppress(Exception):
-        from rosbags.rosbag2.metadata import dump_qos_v8
-
-        qos = dump_qos_v8(list(chosen[0].ext.offered_qos_profiles))
+    with contextlib.suppress(Exception):  # in rosbag2's version-9 form, whatever form the input had
+        qos = normalize_qos_yaml(list(chosen[0].ext.offered_qos_profiles))
     return SpeedInput(chosen[0].topic, msgtype, unit, joint, sum(c.msgcount for c in chosen), qos)
 
 

@@ -29,6 +29,7 @@ from mcap.writer import Writer as McapWriter
 from rotor_monitor.recording.bagmeta import (
     FileInfo,
     TopicInfo,
+    normalize_qos_yaml,
     qos_profile_yaml,
     render_metadata,
     write_metadata,
@@ -204,15 +205,19 @@ class SessionRecorder:
                 active=not (self._failed or self._closed),
             )
 
-    def add_topic(self, topic: str, msgtype: str, offered_qos: str = "") -> None:
-        """Declare a topic before writing to it. Raises SchemaError for a type with no definition."""
+    def add_topic(self, topic: str, msgtype: str, offered_qos: str | list = "") -> None:
+        """Declare a topic before writing to it. Raises SchemaError for a type with no definition.
+
+        offered_qos: the publishers' QoS profiles in any form normalize_qos_yaml reads; the bag
+        gets them in rosbag2's version-9 form, or the default profile if none is readable.
+        """
         msgtype = normalize_msgtype(msgtype)
         schema = self.registry.schema(msgtype)
         info = TopicInfo(
             name=topic,
             msgtype=msgtype,
             type_hash=schema.rihs01,
-            offered_qos=offered_qos or qos_profile_yaml(),
+            offered_qos=normalize_qos_yaml(offered_qos) or qos_profile_yaml(),
         )
         with self._lock:
             if topic in self._topics:

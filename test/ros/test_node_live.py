@@ -436,6 +436,10 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path, executor):
                 if channel.topic == "/p2/speed":
                     speeds.append(struct.unpack_from("<d", message.data, 4)[0])
     assert len(list(Path(tmp_path).glob("*/metadata.yaml"))) == 2
+    from test.rosbag2_qos import bag_qos_problems
+
+    for bag in Path(tmp_path).glob("*/"):  # offered QoS as rosbag2 reads version 9, in both places
+        assert bag_qos_problems(bag) == [], bag
     ends = (speeds[:2], speeds[-2:])
     assert counts.get("/p2/speed") == 51 and counts.get("/p2/rotor_monitor/state") == 51, (counts, ends, proc.tail())
     assert speeds == pytest.approx([100.0 + 10.0 * k / 50 for k in range(51)], rel=1e-12)
