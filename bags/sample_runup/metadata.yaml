@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 15028561461
+    nanoseconds: 15001323375
   starting_time:
-    nanoseconds_since_epoch: 1797211771288640545
-  message_count: 1434
+    nanoseconds_since_epoch: 1797579957874124463
+  message_count: 1432
   topics_with_message_count:
   - topic_metadata:
       name: /speed
@@ -13,7 +13,7 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
-        depth: 100
+        depth: 1000
         reliability: best_effort
         durability: volatile
         deadline:
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_010a2ea93e44e911e1ce8a384041278061aa3619c040ce903ec4282035f2b65d
-    message_count: 8
+    message_count: 7
   - topic_metadata:
       name: /rotor_monitor/campbell
       type: rotor_monitor_msgs/msg/CampbellDiagram
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 23
+    message_count: 22
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -124,14 +124,14 @@ rosbag2_bagfile_information:
   files:
   - path: sample_runup_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797211771288640545
+      nanoseconds_since_epoch: 1797579957874124463
     duration:
-      nanoseconds: 15028561461
-    message_count: 1434
+      nanoseconds: 15001323375
+    message_count: 1432
   custom_data:
     rotor_monitor.software_version: 0.1.0
     rotor_monitor.config_sha256: 3cb6df5e0b0978adbedefaf876a2f837f02077d0239b765d0419aae2db660c4a
-    rotor_monitor.session: rotor_monitor_2026_12_14-01_29_31
+    rotor_monitor.session: rotor_monitor_2026_12_18-07_45_57
     rotor_monitor.node: /rotor_monitor
     rotor_monitor.speed_topic: /speed
     rotor_monitor.speed_type: std_msgs/msg/Float64
