@@ -50,10 +50,12 @@ def test_replay_with_recorded_config_reproduces_states_and_alerts(session, tmp_p
     summary = replay(session, output=out)
     assert not summary.what_if and summary.config_source == "recorded"
     diffs = compare_with_recorded(session, out)
-    n_states, n_replayed, first = diffs[ROTOR_STATE]
-    assert n_states == 351 and n_replayed == 351 and first == -1
-    n_alerts, n_replayed_alerts, first_alert = diffs[ALERT]
-    assert n_alerts >= 2 and n_replayed_alerts == n_alerts and first_alert == -1
+    # Recorded and replayed in this process, so with one OpenBLAS kernel: bit for bit (array alignment
+    # changes no bit of dgeev within a process; across processes --verify's tolerance is the promise).
+    states, alerts = diffs[ROTOR_STATE], diffs[ALERT]
+    assert states.recorded == 351 and states.replayed == 351 and states.bit_identical, states.text()
+    assert alerts.recorded >= 2 and alerts.replayed == alerts.recorded and alerts.bit_identical, alerts.text()
+    assert states.floats > 351 * 20  # every float field of every state was compared
 
     # Independent decoder (mcap_ros2) on the output: stamps come from the samples, not the wall clock.
     recorded = decoded_topic(session, ROTOR_STATE)
@@ -126,7 +128,8 @@ def test_what_if_with_worn_clearance(session, tmp_path):
     # A worn clearance softens the bearings: the 1x criticals move; the answer differs from the recording.
     base = [w.critical.speed_rad_s for w in MonitorEngine(load_config(CONFIG)).watched_criticals]
     assert [a.critical_rad_s for a in summary.approaches] != pytest.approx(base)
-    assert compare_with_recorded(session, out)[ROTOR_STATE][2] >= 0  # differs
+    differs = compare_with_recorded(session, out)[ROTOR_STATE]  # far beyond --verify's tolerance
+    assert not differs.ok and differs.first_float_outside is not None, differs.text()
     # Same answer as the engine fed directly with the same samples and the other config.
     engine = MonitorEngine(load_config(worn))
     recorded = decoded_topic(session, ROTOR_STATE)
@@ -214,7 +217,7 @@ def test_damaged_bag_gives_clear_error_and_nothing_is_overwritten(session, tmp_p
     assert (out / "precious.txt").exists()
     assert cli_main(["replay", str(session), "-o", str(out), "--overwrite", "--quiet", "--verify"]) == 0
     assert not (out / "precious.txt").exists()
-    assert compare_with_recorded(session, out)[ROTOR_STATE][2] == -1
+    assert compare_with_recorded(session, out)[ROTOR_STATE].bit_identical  # in this process: bit for bit
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no partial left behind
 
 

@@ -24,7 +24,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "replay",
         help="replay a bag's speed samples through the monitor (same or another config)",
         description="Read the speed samples of a rosbag2 bag (MCAP or sqlite3) and run them through the monitor "
-        "engine. With the recorded config it reproduces the recorded states and alerts exactly; with --config "
+        "engine. With the recorded config it reproduces the recorded states and alerts (--verify checks: discrete "
+        "fields identical, floats within a stated tolerance); with --config "
         "OTHER.yaml it says what the monitor would have said. Writes a new bag (-o, default BAG_replay) and "
         "prints a summary: alerts, time in each level, nearest approach to each critical speed.",
     )
@@ -43,14 +44,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--speed-topic", default=None, help="speed topic (default: the recorded one / the only one)")
     parser.add_argument("--speed-unit", choices=("rad/s", "rpm", "Hz"), default=None, help="unit of the speed input")
     parser.add_argument("--joint-name", default=None, help="joint of a sensor_msgs/JointState speed input")
-    parser.add_argument("--verify", action="store_true", help="compare with the recorded states and alerts")
+    parser.add_argument(
+        "--verify",
+        action="store_true",
+        help="compare with the recorded states and alerts: discrete fields identical, floats within a stated "
+        "tolerance (printed)",
+    )
     parser.add_argument("--progress", action="store_true", default=None, help="progress bar even when not a tty")
     parser.add_argument("--quiet", action="store_true", help="print no summary")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from rotor_monitor.recording.replay import compare_with_recorded, default_output, replay
+    from rotor_monitor.recording.replay import compare_with_recorded, default_output, promise_text, replay
 
     output = None if args.no_output else (args.output or default_output(args.bag))
     rate = None if args.fast else args.rate
@@ -77,13 +83,11 @@ def run(args: argparse.Namespace) -> int:
     if args.verify:
         if output is None:
             raise RotorMonitorError("--verify needs an output bag (drop --no-output)")
-        diffs = compare_with_recorded(args.bag, output)
-        bad = False
-        for msgtype, (n_rec, n_rep, first) in diffs.items():
-            verdict = "identical" if first < 0 else f"differ from message {first}"
-            bad |= first >= 0
-            print(f"verify {msgtype}: recorded {n_rec}, replayed {n_rep}: {verdict}")
-        if bad:
+        comparisons = compare_with_recorded(args.bag, output)
+        print(f"verify: {promise_text()}")
+        for comparison in comparisons.values():
+            print(f"verify {comparison.text()}")
+        if not all(c.ok for c in comparisons.values()):
             print("rotor-monitor replay: replay differs from the recording", file=sys.stderr)
             return 1
     return 0

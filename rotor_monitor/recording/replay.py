@@ -1,9 +1,11 @@
 """Offline replay: the speed samples of a bag through the monitor engine, states and alerts out.
 
-With the recorded config the replay reproduces the recorded RotorState and Alert messages exactly
-(the engine is deterministic; samples are decoded as the node decodes them and stamped as the node
+With the recorded config the replay reproduces the recorded RotorState and Alert messages (the
+engine is deterministic; samples are decoded as the node decodes them and stamped as the node
 stamped them: the JointState header, else the publisher's source timestamp, which the recorder
-keeps as the MCAP publish time). With another config it answers "what would the monitor have said".
+keeps as the MCAP publish time): bit for bit with the same OpenBLAS kernel, and within the
+tolerance of :func:`compare_messages` (every discrete field identical) on any other, since OpenBLAS
+chooses its kernel for the CPU. With another config it answers "what would the monitor have said".
 
 Works on any rosbag2 bag (MCAP or sqlite3) with a std_msgs/Float64 or sensor_msgs/JointState speed
 topic. A damaged bag gives a BagError saying what was readable; an existing output is never
@@ -18,7 +20,7 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -677,27 +679,238 @@ def _account(summary: ReplaySummary, last: object, state: object, watched: list)
 
 # ---------------------------------------------------------------------------------------- comparison
 
+#: ``--verify``'s promise: every discrete field (levels, codes, flags, branches, whirl, counts,
+#: strings, integers, array lengths) identical, and every float a (recorded) and b (replayed) with
+#: ``|a - b| <= FLOAT_RTOL * max(|a|, |b|)`` or ``|a - b| <= FLOAT_ATOL`` (in the field's own unit),
+#: NaN equal to NaN (NaN against a number, or an infinity against anything else, is a difference).
+#: Bits differ between processes that load another OpenBLAS kernel (chosen for the CPU at load time;
+#: array alignment changes none). Measured between the four kernels one x86-64 CPU runs (Haswell,
+#: Sandybridge, Nehalem, Prescott), on the sample bag and on a run-up through the instability onset:
+#: at most 6.9e-7 relative (a mode's separation from an order line, 0.077 %, at slow roll, where the
+#: film modes are nearly double roots; 5.3e-8 absolute), at most 1.1e-7 among differences above
+#: 1e-7, a critical's amplification factor 7.2e-9 in every message; the closest any came to this
+#: tolerance is 0.53 of it. The floor is for values that pass through zero: a separation at an
+#: order-line crossing (5.3e-8 % above), a real part at an instability onset (2.5e-9 1/s measured).
+FLOAT_RTOL = 1e-6
+FLOAT_ATOL = 1e-7
 
-def messages_equal(a: object, b: object) -> bool:
-    """Deep equality of decoded messages (rosbags or mcap_ros2 objects), NaN equal to NaN."""
-    import numpy as np
 
-    if isinstance(a, float) and isinstance(b, float):
-        return a == b or (math.isnan(a) and math.isnan(b))
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        a_arr, b_arr = np.asarray(a), np.asarray(b)
-        if a_arr.shape != b_arr.shape:
-            return False
-        if a_arr.dtype.kind == "f":
-            return bool(np.array_equal(a_arr, b_arr, equal_nan=True))
-        return bool(np.array_equal(a_arr, b_arr))
-    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
-        return len(a) == len(b) and all(messages_equal(x, y) for x, y in zip(a, b))
-    fields_a = getattr(a, "__dataclass_fields__", None)
-    if fields_a is not None:
-        names = [n for n in fields_a if not n.startswith("__")]
-        return all(messages_equal(getattr(a, n), getattr(b, n, None)) for n in names)
-    return a == b
+def floats_agree(a: float, b: float, rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL) -> bool:
+    """Whether two floats are equal under the promise above (NaN equals NaN)."""
+    if a == b:
+        return True
+    isnan = math.isnan
+    if isnan(a) or isnan(b) or math.isinf(a) or math.isinf(b):
+        return isnan(a) and isnan(b)
+    diff = abs(a - b)
+    return diff <= atol or diff <= rtol * max(abs(a), abs(b))
+
+
+def relative_difference(a: float, b: float) -> float:
+    """|a - b| / max(|a|, |b|): 0 when equal (NaN and NaN too), inf for NaN or infinity against another value."""
+    if a == b or (math.isnan(a) and math.isnan(b)):
+        return 0.0
+    if math.isnan(a) or math.isnan(b) or math.isinf(a) or math.isinf(b):
+        return math.inf
+    return abs(a - b) / max(abs(a), abs(b))
+
+
+@dataclass(frozen=True)
+class FieldDifference:
+    """One field of one message that differs: message index (recorded order), field path, both values."""
+
+    index: int
+    path: str
+    recorded: object
+    replayed: object
+
+    @property
+    def relative(self) -> float:
+        """relative_difference of a float field (NaN for a discrete one)."""
+        a, b = self.recorded, self.replayed
+        return relative_difference(a, b) if isinstance(a, float) and isinstance(b, float) else math.nan
+
+    def text(self) -> str:
+        a, b = self.recorded, self.replayed
+        if isinstance(a, float) and isinstance(b, float):
+            values = f"{a!r} recorded, {b!r} replayed: {self.relative:.1e} relative, {abs(a - b):.1e} absolute"
+        else:
+            values = f"{a!r} recorded, {b!r} replayed"
+        return f"message {self.index} {self.path}: {values}"
+
+
+@dataclass
+class TopicComparison:
+    """The recorded and replayed messages of one type, compared field by field under the promise."""
+
+    msgtype: str
+    recorded: int = 0
+    replayed: int = 0
+    floats: int = 0  # float fields compared
+    floats_differing: int = 0  # of those, not bit-equal (NaN and NaN count as equal)
+    floats_outside: int = 0  # of those, outside the tolerance
+    discrete_differences: int = 0  # discrete fields that differ, plus 1 if the message counts do
+    first_discrete: FieldDifference | None = None
+    first_float_outside: FieldDifference | None = None
+    largest: FieldDifference | None = None  # the float field with the largest relative difference
+
+    @property
+    def ok(self) -> bool:
+        """The promise holds: same count, every discrete field identical, every float within tolerance."""
+        return self.discrete_differences == 0 and self.floats_outside == 0
+
+    @property
+    def bit_identical(self) -> bool:
+        return self.ok and self.floats_differing == 0
+
+    def text(self) -> str:
+        """A verdict line, then indented lines: the first discrete difference, floats and the largest difference."""
+        verdict = "identical" if self.bit_identical else "equal within tolerance" if self.ok else "DIFFERENT"
+        lines = [f"{self.msgtype}: recorded {self.recorded}, replayed {self.replayed}: {verdict}"]
+        if self.first_discrete is not None:
+            first = self.first_discrete.text()
+            lines.append(f"  discrete fields: {self.discrete_differences} differ, the first: {first}")
+        counts = f"{self.floats_differing} of {self.floats} not bit-equal, {self.floats_outside} outside tolerance"
+        lines.append(f"  floats: {counts}")
+        if self.first_float_outside is not None:
+            lines.append(f"  first outside tolerance: {self.first_float_outside.text()}")
+        if self.largest is not None:
+            lines.append(f"  largest difference: {self.largest.text()}")
+        return "\n".join(lines)
+
+
+_FIELDS: dict[type, tuple[str, ...] | None] = {}
+
+
+def _fields(message: object) -> tuple[str, ...] | None:
+    """Field names of a decoded message (rosbags dataclasses, mcap_ros2 slotted classes), else None."""
+    cls = type(message)
+    try:
+        return _FIELDS[cls]
+    except KeyError:
+        pass
+    names = getattr(message, "__dataclass_fields__", None)
+    if names is None and not isinstance(message, (str, bytes)):
+        names = getattr(cls, "__slots__", None)
+    _FIELDS[cls] = found = None if names is None else tuple(n for n in names if not n.startswith("__"))
+    return found
+
+
+class _Comparer:
+    """Walks a recorded and a replayed message side by side and tallies into a TopicComparison.
+
+    A field's path is a chain of (parent, part) pairs, turned into text only for a difference.
+    """
+
+    def __init__(self, result: TopicComparison, rtol: float, atol: float) -> None:
+        import numpy as np
+
+        self.result, self.rtol, self.atol = result, rtol, atol
+        self.index = 0
+        self.largest_relative = -1.0
+        self._ndarray = np.ndarray
+        self._np = np
+
+    def discrete(self, path: tuple | None, a: object, b: object) -> None:
+        r = self.result
+        r.discrete_differences += 1
+        if r.first_discrete is None:
+            r.first_discrete = FieldDifference(self.index, _path_text(path), a, b)
+
+    def float_pair(self, path: tuple | None, a: float, b: float) -> None:
+        r = self.result
+        r.floats += 1
+        if a == b or (a != a and b != b):  # noqa: PLR0124 - NaN is the one value unequal to itself
+            return
+        r.floats_differing += 1
+        rel = relative_difference(a, b)
+        if rel > self.largest_relative:
+            self.largest_relative = rel
+            r.largest = FieldDifference(self.index, _path_text(path), a, b)
+        if not floats_agree(a, b, self.rtol, self.atol):
+            r.floats_outside += 1
+            if r.first_float_outside is None:
+                r.first_float_outside = FieldDifference(self.index, _path_text(path), a, b)
+
+    def walk(self, path: tuple | None, a: object, b: object) -> None:
+        if isinstance(a, float) and isinstance(b, float):
+            self.float_pair(path, a, b)
+            return
+        names = _fields(a)
+        if names is not None:
+            # Two readers decode into classes of their own: same type means same message type and fields.
+            if names != _fields(b) or getattr(a, "__msgtype__", None) != getattr(b, "__msgtype__", None):
+                self.discrete((path, "(type)"), type(a).__name__, type(b).__name__)
+                return
+            for name in names:
+                self.walk((path, name), getattr(a, name), getattr(b, name))
+            return
+        if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+            if len(a) != len(b):
+                self.discrete((path, "(length)"), len(a), len(b))
+                return
+            for i, (x, y) in enumerate(zip(a, b)):
+                self.walk((path, i), x, y)
+            return
+        if isinstance(a, dict) and isinstance(b, dict):  # messages as plain data (rotor_monitor.ros.msgdict)
+            if list(a) != list(b):
+                self.discrete((path, "(keys)"), list(a), list(b))
+                return
+            for key in a:
+                self.walk((path, str(key)), a[key], b[key])
+            return
+        if isinstance(a, self._ndarray) or isinstance(b, self._ndarray):
+            self._arrays(path, self._np.asarray(a), self._np.asarray(b))
+            return
+        if type(a) is not type(b) or a != b:
+            self.discrete(path, a, b)
+
+    def _arrays(self, path: tuple | None, a: object, b: object) -> None:
+        if a.shape != b.shape:  # type: ignore[attr-defined]
+            self.discrete((path, "(shape)"), a.shape, b.shape)  # type: ignore[attr-defined]
+        elif a.dtype.kind == "f" and b.dtype.kind == "f":  # type: ignore[attr-defined]
+            for i, (x, y) in enumerate(zip(a.ravel().tolist(), b.ravel().tolist())):  # type: ignore[attr-defined]
+                self.float_pair((path, i), x, y)
+        else:
+            flat_a, flat_b = a.ravel().tolist(), b.ravel().tolist()  # type: ignore[attr-defined]
+            if a.dtype != b.dtype:  # type: ignore[attr-defined]
+                self.discrete((path, "(dtype)"), str(a.dtype), str(b.dtype))  # type: ignore[attr-defined]
+                return
+            i = next((i for i, (x, y) in enumerate(zip(flat_a, flat_b)) if x != y), None)
+            if i is not None:
+                self.discrete((path, i), flat_a[i], flat_b[i])
+
+
+def _path_text(path: tuple | None) -> str:
+    """((( None, "nearest_modes"), 2), "whirl") -> "nearest_modes[2].whirl"."""
+    parts = []
+    while path is not None:
+        path, part = path
+        parts.append(part)
+    text = ""
+    for part in reversed(parts):
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "(message)"
+
+
+def compare_messages(
+    msgtype: str,
+    recorded: Sequence[object],
+    replayed: Sequence[object],
+    *,
+    rtol: float = FLOAT_RTOL,
+    atol: float = FLOAT_ATOL,
+) -> TopicComparison:
+    """Decoded messages of one type, recorded against replayed in order, field by field (see FLOAT_RTOL)."""
+    result = TopicComparison(msgtype, len(recorded), len(replayed))
+    comparer = _Comparer(result, rtol, atol)
+    for index, (a, b) in enumerate(zip(recorded, replayed)):
+        comparer.index = index
+        comparer.walk(None, a, b)
+    if len(recorded) != len(replayed):
+        comparer.index = min(len(recorded), len(replayed))
+        comparer.discrete((None, "(number of messages)"), len(recorded), len(replayed))
+    return result
 
 
 def decoded_topic(bag: Path, msgtype: str) -> list[object]:
@@ -710,13 +923,21 @@ def decoded_topic(bag: Path, msgtype: str) -> list[object]:
         reader.close()
 
 
-def compare_with_recorded(recorded: Path, replayed: Path) -> dict[str, tuple[int, int, int]]:
-    """Per output type: (recorded count, replayed count, index of the first difference or -1)."""
-    result = {}
-    for msgtype in (ROTOR_STATE, ALERT):
-        a, b = decoded_topic(recorded, msgtype), decoded_topic(replayed, msgtype)
-        first = next((i for i, (x, y) in enumerate(zip(a, b)) if not messages_equal(x, y)), -1)
-        if first < 0 and len(a) != len(b):
-            first = min(len(a), len(b))
-        result[msgtype] = (len(a), len(b), first)
-    return result
+def compare_with_recorded(
+    recorded: Path, replayed: Path, *, rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL
+) -> dict[str, TopicComparison]:
+    """RotorState and Alert of a replayed bag against the recorded bag's, under ``--verify``'s promise."""
+    return {
+        msgtype: compare_messages(
+            msgtype, decoded_topic(recorded, msgtype), decoded_topic(replayed, msgtype), rtol=rtol, atol=atol
+        )
+        for msgtype in (ROTOR_STATE, ALERT)
+    }
+
+
+def promise_text(rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL) -> str:
+    """The promise in one line, as --verify prints it."""
+    return (
+        f"discrete fields identical, floats within {rtol:g} relative (|a - b| <= {rtol:g} max(|a|, |b|)) "
+        f"or {atol:g} absolute, NaN equal to NaN"
+    )

@@ -242,7 +242,7 @@ def test_states_under_load_are_the_engine_s_own(run, tmp_path):
     out = tmp_path / "replayed"
     replay(run["bag"], output=out, progress=False)
     diffs = compare_with_recorded(run["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):
-        recorded, replayed, first = diffs[msgtype]
-        assert recorded > 0 or msgtype == ALERT
-        assert (recorded, first) == (replayed, -1), (msgtype, diffs[msgtype])
+    for msgtype in (ROTOR_STATE, ALERT):  # node and replay are two processes: --verify's promise
+        comparison = diffs[msgtype]
+        assert comparison.recorded > 0 or msgtype == ALERT
+        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()

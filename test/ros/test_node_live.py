@@ -33,18 +33,24 @@ INPUT = "rotor_monitor: speed input"
 # --------------------------------------------------------------------------- helpers
 
 
-def same(a: object, b: object, path: str = "") -> None:
-    """Recursive exact equality with NaN == NaN; fails naming the first differing field."""
+def same(a: object, b: object, path: str = "", *, exact: bool = False) -> None:
+    """Recursive equality under `replay --verify`'s promise (the node and this test are two processes,
+    whose OpenBLAS kernels may differ): discrete values exact, floats within its tolerance, NaN == NaN;
+    ``exact``: floats bit for bit too. Fails naming the first differing field."""
+    from rotor_monitor.recording.replay import floats_agree
+
     if isinstance(a, dict) and isinstance(b, dict):
         assert a.keys() == b.keys(), f"{path}: keys {sorted(a)} != {sorted(b)}"
         for key in a:
-            same(a[key], b[key], f"{path}.{key}")
+            same(a[key], b[key], f"{path}.{key}", exact=exact)
     elif isinstance(a, list) and isinstance(b, list):
         assert len(a) == len(b), f"{path}: {len(a)} items != {len(b)}"
         for i, (x, y) in enumerate(zip(a, b)):
-            same(x, y, f"{path}[{i}]")
+            same(x, y, f"{path}[{i}]", exact=exact)
     elif isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return
+    elif isinstance(a, float) and isinstance(b, float) and not exact:
+        assert floats_agree(a, b), f"{path}: {a!r} != {b!r} beyond --verify's tolerance"
     else:
         assert a == b, f"{path}: {a!r} != {b!r}"
 
@@ -263,12 +269,12 @@ def test_late_subscriber_gets_current_alert_and_campbell(ns, run_up, engine_conf
     late.stop()
     alerts = messages(late, "/rotor_monitor/alerts")
     assert alerts and alerts[-1]["code"] == "STALE_INPUT" and alerts[-1]["active"]
-    same(alerts, earlier[-len(alerts):], "late alerts")
+    same(alerts, earlier[-len(alerts):], "late alerts", exact=True)  # the same messages, received twice
     campbell = messages(late, "/rotor_monitor/campbell")
     assert len(campbell) == 1
     engine = MonitorEngine(engine_config)
     got = [c["speed_rad_s"] for c in campbell[0]["critical_speeds"]]
-    assert got == [float(c.speed_rad_s) for c in engine.campbell.critical_speeds]
+    same(got, [float(c.speed_rad_s) for c in engine.campbell.critical_speeds], "critical speeds")
     assert campbell[0]["speeds_rad_s"] == [float(s) for s in engine.campbell.speeds_rad_s]
     assert campbell[0]["rotor_name"] == engine_config.rotor.name
 

@@ -1,0 +1,306 @@
+"""`rotor-monitor replay --verify`: its promise (discrete fields identical, floats within a stated
+tolerance), on the shipped sample bag under every OpenBLAS kernel this CPU runs, and on bags whose
+recorded states were altered.
+
+Bits are not the promise: OpenBLAS (numpy's LAPACK) picks its kernel for the CPU when it is loaded,
+and a replay on another machine gets other bits (the README's replay section has the figures). The
+kernels are forced here with OPENBLAS_CORETYPE in subprocesses, so the evidence does not depend on
+which machine CI runs on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mcap.records import Message
+
+from rotor_monitor.cli import main as cli_main
+from rotor_monitor.recording.reader import open_reader
+from rotor_monitor.recording.repair import _rewrite, bag_files, scan_file
+from rotor_monitor.recording.replay import (
+    ALERT,
+    FLOAT_ATOL,
+    FLOAT_RTOL,
+    ROTOR_STATE,
+    compare_messages,
+    compare_with_recorded,
+    decoded_topic,
+    floats_agree,
+    relative_difference,
+)
+
+REPO = Path(__file__).resolve().parent.parent
+SAMPLE = REPO / "bags" / "sample_runup"
+EXE = str(Path(sys.executable).with_name("rotor-monitor"))
+#: OpenBLAS kernels to force (numpy's OpenBLAS is DYNAMIC_ARCH). Those this CPU cannot run die with
+#: SIGILL (SkylakeX, Cooperlake without AVX-512) and are skipped; those it maps onto another (Zen ->
+#: Haswell, Core2 -> Katmai, ...) are run once, under the first name that gives that kernel.
+KERNELS = ("Haswell", "Zen", "SkylakeX", "Cooperlake", "SapphireRapids", "Sandybridge", "Nehalem", "Prescott",
+           "Core2", "Atom")  # fmt: skip
+VERDICT = re.compile(
+    r"^verify (\S+): recorded (\d+), replayed (\d+): (identical|equal within tolerance|DIFFERENT)$", re.M
+)
+PROBE = r"""
+import ctypes, glob, os
+import numpy as np
+a = np.random.default_rng(0).normal(size=(48, 48))
+np.linalg.eigvals(a), a @ a  # dgeev and dgemm: an unsupported kernel dies here with SIGILL
+libs = glob.glob(os.path.join(os.path.dirname(np.__file__) + ".libs", "libscipy_openblas64_*.so"))
+name = "?"
+if libs:
+    get = ctypes.CDLL(libs[0]).scipy_openblas_get_corename64_
+    get.restype = ctypes.c_char_p
+    name = get().decode()
+print(name)
+"""
+
+pytestmark = pytest.mark.skipif(not SAMPLE.is_dir(), reason="bags/sample_runup is not in the tree")
+
+
+def _env(kernel: str | None) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    if kernel is not None:
+        env["OPENBLAS_CORETYPE"] = kernel
+    return env
+
+
+@functools.cache
+def core_for(kernel: str | None) -> str | None:
+    """The OpenBLAS kernel a process runs with OPENBLAS_CORETYPE=kernel (None: unset); None if it dies."""
+    proc = subprocess.run([sys.executable, "-c", PROBE], env=_env(kernel), capture_output=True, text=True,
+                          timeout=60, check=False)  # fmt: skip
+    if proc.returncode < 0:  # killed by a signal: SIGILL, an instruction this CPU lacks
+        return None
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout.strip()
+
+
+def run_verify(out: Path, kernel: str | None) -> subprocess.CompletedProcess:
+    return subprocess.run([EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], env=_env(kernel),
+                          capture_output=True, text=True, timeout=300, cwd=REPO, check=False)  # fmt: skip
+
+
+def verdicts(stdout: str) -> dict[str, tuple[int, int, str]]:
+    return {m[1]: (int(m[2]), int(m[3]), m[4]) for m in VERDICT.finditer(stdout)}
+
+
+# --------------------------------------------------------------------------- the promise itself
+
+
+def test_floats_agree_is_the_stated_tolerance() -> None:
+    assert (FLOAT_RTOL, FLOAT_ATOL) == (1e-6, 1e-7)
+    assert floats_agree(155.3, 155.3 * (1 + 0.9e-6)) and not floats_agree(155.3, 155.3 * (1 + 1.1e-6))
+    assert floats_agree(-155.3, -155.3 * (1 + 0.9e-6)) and not floats_agree(155.3, -155.3)
+    assert floats_agree(0.0, 0.9e-7) and floats_agree(1e-8, -8e-8) and not floats_agree(0.0, 1.1e-7)
+    assert floats_agree(0.0, -0.0) and floats_agree(math.nan, math.nan)
+    assert not floats_agree(math.nan, 0.0) and not floats_agree(1.0, math.nan)
+    assert floats_agree(math.inf, math.inf) and not floats_agree(math.inf, -math.inf)
+    assert not floats_agree(math.inf, 1e308) and not floats_agree(-1e308, -math.inf)
+    assert relative_difference(2.0, 1.0) == 0.5 and relative_difference(math.nan, math.nan) == 0.0
+    assert relative_difference(math.nan, 1.0) == math.inf == relative_difference(math.inf, 1.0)
+
+
+@pytest.fixture(scope="module")
+def states() -> list:
+    return decoded_topic(SAMPLE, ROTOR_STATE)
+
+
+def _with(msg: object, path: str, value: object) -> object:
+    """A copy of a decoded message with the field at ``path`` ("a.b[2].c") set to ``value``."""
+    head, _, rest = path.partition(".")
+    name, _, index = head.partition("[")
+    old = getattr(msg, name)
+    if index:
+        items = list(old)
+        i = int(index.rstrip("]"))
+        items[i] = _with(items[i], rest, value) if rest else value
+        new = items
+    else:
+        new = _with(old, rest, value) if rest else value
+    return dataclasses.replace(msg, **{name: new})
+
+
+def _get(msg: object, path: str) -> object:
+    for part in re.findall(r"[^.\[\]]+", path):
+        msg = msg[int(part)] if part.isdigit() else getattr(msg, part)
+    return msg
+
+
+def test_a_copy_is_identical_and_every_float_is_compared(states) -> None:
+    result = compare_messages(ROTOR_STATE, states, list(states))
+    assert result.bit_identical and result.ok and result.largest is None and result.first_discrete is None
+    assert result.floats > 60 * len(states)  # bearings, modes and criticals: every float field is walked
+    assert "identical" in result.text()
+
+
+@pytest.mark.parametrize(
+    ("path", "value"),
+    [
+        ("nearest_modes[1].whirl", "mixed"),  # a string
+        ("nearest_modes[2].branch", 99),  # an integer
+        ("level", 3),  # a level
+        ("has_critical_below", False),  # a flag
+        ("active_alerts[0]", "NOT_AN_ALERT"),  # a code in a list of strings
+        ("bearings", []),  # an array's length
+        ("header.stamp.nanosec", 1),  # the stamp
+    ],
+)
+def test_any_discrete_difference_fails_and_is_named(states, path, value) -> None:
+    k = 650  # above the first critical: every field is filled in
+    assert _get(states[k], path) != value
+    changed = [*states[:k], _with(states[k], path, value), *states[k + 1 :]]
+    result = compare_messages(ROTOR_STATE, changed, states)
+    assert not result.ok and result.discrete_differences == 1 and result.floats_outside == 0
+    assert result.first_discrete.index == k
+    assert result.first_discrete.path == (path if path != "bearings" else "bearings.(length)")
+    assert f"message {k} {result.first_discrete.path}: " in result.text() and "DIFFERENT" in result.text()
+
+
+def test_floats_within_the_tolerance_pass_and_the_largest_is_named(states) -> None:
+    k, path = 400, "critical_above.speed_rad_s"
+    value = _get(states[k], path)
+    changed = [*states[:k], _with(states[k], path, value * (1 + 5e-7)), *states[k + 1 :]]
+    result = compare_messages(ROTOR_STATE, changed, states)
+    assert result.ok and not result.bit_identical and result.floats_differing == 1
+    assert (result.largest.index, result.largest.path) == (k, path)
+    assert result.largest.relative == pytest.approx(5e-7, rel=1e-3)
+    assert "equal within tolerance" in result.text() and f"largest difference: message {k} {path}:" in result.text()
+
+
+def test_the_absolute_floor_covers_small_values_only(states) -> None:
+    """Below FLOAT_ATOL / FLOAT_RTOL (0.1) the floor decides: a damping ratio of 1.4e-3 may move by
+    1e-5 of itself (1.4e-8), not by 1e-4 (1.4e-7)."""
+    k, path = 450, "nearest_modes[0].damping_ratio"
+    zeta = _get(states[k], path)
+    assert 1e-3 < zeta < 2e-3
+    for factor, ok in ((1 + 1e-5, True), (1 + 1e-4, False)):
+        changed = [*states[:k], _with(states[k], path, zeta * factor), *states[k + 1 :]]
+        assert compare_messages(ROTOR_STATE, states, changed).ok is ok
+
+
+@pytest.mark.parametrize(
+    ("path", "factor"),
+    [("critical_above.speed_rad_s", 1 + 2e-6), ("nearest_modes[0].damping_ratio", 1 + 1e-3),
+     ("bearings[1].kxy_n_m", 1 - 1e-6 * 1.5), ("instability_onset_rad_s", math.nan)],
+)  # fmt: skip
+def test_floats_beyond_the_tolerance_fail_and_are_named(states, path, factor) -> None:
+    k = 450
+    value = _get(states[k], path)
+    changed = [*states[:k], _with(states[k], path, value * factor), *states[k + 1 :]]
+    result = compare_messages(ROTOR_STATE, states, changed)
+    assert not result.ok and result.discrete_differences == 0 and result.floats_outside == 1
+    assert (result.first_float_outside.index, result.first_float_outside.path) == (k, path)
+    assert f"first outside tolerance: message {k} {path}: " in result.text()
+
+
+def test_a_missing_message_is_a_difference(states) -> None:
+    result = compare_messages(ROTOR_STATE, states, states[:-1])
+    assert not result.ok and result.first_discrete.path == "(number of messages)"
+    assert (result.first_discrete.recorded, result.first_discrete.replayed) == (len(states), len(states) - 1)
+
+
+# --------------------------------------------------------------------------- the command line, real files
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
+    out = tmp_path_factory.mktemp("verify") / "default"
+    return run_verify(out, None), out
+
+
+def test_readme_verify_of_the_sample_bag_passes(default_run) -> None:
+    """The README's command, as a user runs it: exit 0, the promise and a verdict per message type."""
+    proc, _ = default_run
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "verify: discrete fields identical, floats within 1e-06 relative" in proc.stdout
+    found = verdicts(proc.stdout)
+    assert set(found) == {ROTOR_STATE, ALERT}, proc.stdout
+    assert found[ROTOR_STATE][:2] == (701, 701) and found[ALERT][0] == found[ALERT][1] > 0
+    for _, _, verdict in found.values():
+        assert verdict in ("identical", "equal within tolerance")
+    if "equal within tolerance" in proc.stdout:  # recorded with another kernel: it says how far apart
+        assert "largest difference: message " in proc.stdout
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_sample_bag_verifies_under_each_openblas_kernel(kernel, default_run, tmp_path) -> None:
+    """--verify passes under every kernel this CPU runs, and each of them really gave other bits."""
+    core = core_for(kernel)
+    if core is None:
+        pytest.skip(f"this CPU cannot run OpenBLAS's {kernel} kernel (SIGILL)")
+    before = [None, *KERNELS[: KERNELS.index(kernel)]]
+    same = next((k for k in before if core != "?" and core_for(k) == core), False)
+    if same is not False:
+        pytest.skip(f"OPENBLAS_CORETYPE={kernel} runs the {core} kernel here, as {same or 'the default'} does")
+    out = tmp_path / kernel
+    proc = run_verify(out, kernel)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert set(verdicts(proc.stdout)) == {ROTOR_STATE, ALERT}, proc.stdout
+    # The forced kernel changed bits (else this test proves nothing), within the promise.
+    against_default = compare_with_recorded(default_run[1], out)[ROTOR_STATE]
+    assert against_default.ok and against_default.floats_differing > 0, against_default.text()
+
+
+def tampered_bag(src: Path, dst: Path, changes: dict[tuple[int, str], object]) -> dict[tuple[int, str], object]:
+    """A copy of the session bag ``src`` whose RotorState number i has ``change(value)`` at the field
+    ``path`` for each ``(i, path): change``: decoded and re-encoded with rosbags (which gives the
+    recorded CDR back byte for byte), every other record kept (the recorded config, metadata,
+    schemas), written with the MCAP writer of `bag repair`. Returns the original values."""
+    reader = open_reader(src)
+    typestore = reader.typestore
+    reader.close()
+    dst.mkdir()
+    original = {}
+    offset = 0
+    for file in bag_files(src):
+        records: list = []
+        scan = scan_file(file, collect=records)
+        assert scan.complete
+        channels = {cid for cid, ch in scan.channels.items() if ch.topic == "/rotor_monitor/state"}
+        found = sorted(
+            (r.log_time, k) for k, r in enumerate(records) if isinstance(r, Message) and r.channel_id in channels
+        )
+        for (index, path), change in changes.items():
+            if offset <= index < offset + len(found):
+                k = found[index - offset][1]
+                msg = typestore.deserialize_cdr(records[k].data, ROTOR_STATE)
+                original[index, path] = _get(msg, path)
+                data = bytes(typestore.serialize_cdr(_with(msg, path, change(original[index, path])), ROTOR_STATE))
+                records[k] = dataclasses.replace(records[k], data=data)
+        offset += len(found)
+        _rewrite(records, dst / file.name, scan.compression)
+    shutil.copy(src / "metadata.yaml", dst / "metadata.yaml")
+    assert original.keys() == changes.keys()
+    return original
+
+
+def test_verify_fails_on_a_bag_with_altered_states_and_names_the_fields(tmp_path, capsys) -> None:
+    """Recorded state 333 says another whirl, state 400 a critical speed 1e-5 higher (10 x the
+    tolerance): --verify exits 1 and names both, each with its message index and field path."""
+    whirl, speed = (333, "nearest_modes[1].whirl"), (400, "critical_above.speed_rad_s")
+    changes = {whirl: lambda w: "backward" if w == "forward" else "forward", speed: lambda v: v * (1 + 1e-5)}
+    bad = tmp_path / "altered"
+    original = tampered_bag(SAMPLE, bad, changes)
+    recorded = decoded_topic(bad, ROTOR_STATE)
+    assert _get(recorded[333], whirl[1]) != original[whirl] and _get(recorded[400], speed[1]) != original[speed]
+    assert cli_main(["replay", str(bad), "-o", str(tmp_path / "out"), "--verify", "--quiet"]) == 1
+    captured = capsys.readouterr()
+    assert "replay differs from the recording" in captured.err
+    assert verdicts(captured.out)[ROTOR_STATE][2] == "DIFFERENT"
+    assert verdicts(captured.out)[ALERT][2] in ("identical", "equal within tolerance")
+    lines = captured.out.splitlines()
+    discrete = next(line for line in lines if "discrete fields:" in line)
+    assert discrete.endswith(f"1 differ, the first: message 333 {whirl[1]}: "
+                             f"{changes[whirl](original[whirl])!r} recorded, {original[whirl]!r} replayed")  # fmt: skip
+    outside = next(line for line in lines if "first outside tolerance:" in line)
+    assert f"message 400 {speed[1]}: {changes[speed](original[speed])!r} recorded, " in outside
+    assert "floats: " in captured.out and ", 1 outside tolerance" in captured.out
