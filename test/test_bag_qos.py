@@ -190,7 +190,8 @@ def test_replay_of_the_sample_bag_writes_v9_qos(tmp_path):
     replay(sample, output=out)
     replayed = _assert_v9(out)
     assert replayed["/speed"] == recorded["/speed"]  # the input's offered QoS, carried over
-    assert replayed.keys() == recorded.keys() - {"/diagnostics"}
+    assert replayed.keys() == recorded.keys()  # the node's /diagnostics too
+    assert replayed["/diagnostics"] == recorded["/diagnostics"]
 
 
 def _write_foreign_bag(path: Path, version: int, qos: Qos, n: int = 40) -> None:
@@ -307,8 +308,8 @@ def test_old_bag_with_numbers_still_reads(tmp_path, capsys):
     assert "/rotor_monitor/state" in capsys.readouterr().out
     out = tmp_path / "replayed"
     assert cli_main(["replay", str(old), "-o", str(out), "--verify"]) == 0
-    n, n_replayed, first = compare_with_recorded(old, out)[ROTOR_STATE]
-    assert n == n_replayed == 151 and first == -1
+    states = compare_with_recorded(old, out)[ROTOR_STATE]
+    assert states.recorded == states.replayed == 151 and states.bit_identical, states.text()
     assert _assert_v9(out)["/speed"] == decode_metadata_file(session)[1]["/speed"]
     data = read_session(old)  # what `rotor-monitor report` reads (the figures cost 3 s and read nothing more)
     assert len(data.t_s) == 151 and data.topics["/speed"] == ("std_msgs/msg/Float64", 151)

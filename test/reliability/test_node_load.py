@@ -229,9 +229,11 @@ def test_bag_size_as_predicted(run):
 
 
 def test_states_under_load_are_the_engine_s_own(run, tmp_path):
-    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog);
-    replaying the recorded bag through a fresh engine, every sample inline, gives the same RotorState
-    and Alert messages, in the same order: the worker changed no bit."""
+    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog) and
+    the node ran behind its input (more than the stale timeout on a slow host, which must not make it
+    STALE); replaying the recorded bag through a fresh engine, every sample inline, gives the same
+    RotorState and Alert messages in the same order, within --verify's promise (node and replay are two
+    processes): neither the worker nor the lag changed a state."""
     from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
 
     values = _last_input(run)
@@ -242,7 +244,7 @@ def test_states_under_load_are_the_engine_s_own(run, tmp_path):
     out = tmp_path / "replayed"
     replay(run["bag"], output=out, progress=False)
     diffs = compare_with_recorded(run["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):
-        recorded, replayed, first = diffs[msgtype]
-        assert recorded > 0 or msgtype == ALERT
-        assert (recorded, first) == (replayed, -1), (msgtype, diffs[msgtype])
+    for msgtype in (ROTOR_STATE, ALERT):  # node and replay are two processes: --verify's promise
+        comparison = diffs[msgtype]
+        assert comparison.recorded > 0 or msgtype == ALERT
+        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()

@@ -87,10 +87,10 @@ def test_replay_reproduces_the_stalled_session(stalled, tmp_path):
     out = tmp_path / "replayed"
     replay(stalled["bag"], output=out, progress=False)
     diffs = compare_with_recorded(stalled["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):
-        recorded, replayed, first = diffs[msgtype]
-        assert recorded > 0 or msgtype == ALERT
-        assert (recorded, first) == (replayed, -1), (msgtype, diffs[msgtype])
+    for msgtype in (ROTOR_STATE, ALERT):  # node and replay are two processes: --verify's promise
+        comparison = diffs[msgtype]
+        assert comparison.recorded > 0 or msgtype == ALERT
+        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()
 
 
 def test_lag_is_measured_and_reported(stalled):
