@@ -308,3 +308,40 @@ def test_replay_runs_the_recorded_parameter_overrides(tmp_path):
     states, alerts = diffs[ROTOR_STATE], diffs[ALERT]
     assert states.recorded == states.replayed == 201 and states.bit_identical, states.text()  # one process
     assert alerts.replayed == alerts.recorded and alerts.bit_identical, alerts.text()
+
+
+def test_replay_diagnostics_of_a_foreign_bag_with_a_silence(tmp_path):
+    """A control stack's MCAP bag (Float64 on /speed, 100 Hz) that falls silent from 2 s to 10 s and has a
+    NaN sample at 10.5 s: the replay's /diagnostics say so as the node would have, in bag time: periodic
+    reports (1 s) through the silence too, the input STALE from 2 s + the 1 s timeout until the samples
+    resume, a bad-sample WARN after the NaN; the hardware_id of a node at the root (the rotor's name)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from rotor_monitor.recording.replay import DIAGNOSTICS
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    t0 = 1_800_000_000_000_000_000
+    times_s = [k / 100 for k in range(201)] + [10.0 + k / 100 for k in range(101)]
+    bag = tmp_path / "stack"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/speed", "std_msgs/msg/Float64", typestore=ts)
+        for t_s in times_s:
+            value = math.nan if t_s == 10.5 else 120.0 + t_s
+            data = ts.serialize_cdr(ts.types["std_msgs/msg/Float64"](data=value), "std_msgs/msg/Float64")
+            writer.write(conn, t0 + round(t_s * 1e9), data)
+    out = tmp_path / "out"
+    replay(bag, config_path=CONFIG, output=out, progress=False)
+    reports = decoded_topic(out, DIAGNOSTICS)
+    stamps_s = [(r.header.stamp.sec * 10**9 + r.header.stamp.nanosec - t0) / 1e9 for r in reports]
+    assert stamps_s == sorted(stamps_s) and stamps_s[0] == 0.0
+    assert {s.hardware_id for r in reports for s in r.status} == {load_config(CONFIG).rotor.name}
+    inputs = [(t, s) for t, r in zip(stamps_s, reports) for s in r.status if s.name == "rotor_monitor: speed input"]
+    in_silence = [(t, int(s.level)) for t, s in inputs if 2.0 < t < 10.0]
+    assert [round(t, 6) for t, _ in in_silence] == [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], in_silence  # every 1 s
+    assert all(level == 3 for _, level in in_silence), in_silence  # STALE from 3.0 s (the declaration)
+    assert [int(s.level) for t, s in inputs if t == 10.0][-1] < 3  # the first sample after it clears it
+    bad = [(t, s) for t, s in inputs if t >= 10.5 and "bad speed samples" in s.message]
+    assert bad and bad[0][0] == 10.5 and int(bad[0][1].level) == 1, [(t, s.message) for t, s in inputs]
+    values = {kv.key: kv.value for kv in bad[0][1].values}
+    assert values["bad_nan"] == "1" and values["lag_max_s"] == "nan" and values["lookahead_worker"] == "off"

@@ -57,7 +57,7 @@ DEFAULT_TOPICS = {
     "diagnostics": "/diagnostics",
 }
 DEFAULT_DIAGNOSTICS_PERIOD_S = 1.0  # the node's default, for bags that do not say theirs
-MAX_GAP_REPORTS = 3600  # periodic diagnostics reports written in one silence of the input, at most
+MAX_GAP_REPORTS = 60  # periodic diagnostics reports written in one silence of the input, at most
 LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
 SUMMARY_FILE = "replay_summary.txt"
 DISCOVERY_WAIT_S = 2.0  # --publish: wait this long at most for a first subscriber of the state topic
@@ -727,7 +727,7 @@ def _run(
                     engine.stale_before(stamp, sample.speed_rad_s)
                     or (declared is not None and last + timeout_ns in declared)
                 ):
-                    emit_due(last + timeout_ns)
+                    emit_due(last + timeout_ns - 1)  # the reports before it
                     declare_stale(last + timeout_ns)
                 emit_due(stamp)
                 counters.received += 1
@@ -759,7 +759,7 @@ def _run(
             if last is not None and not engine.stale:
                 silent = end_ns - last > timeout_ns if declared is None else last + timeout_ns in declared
                 if silent:
-                    emit_due(last + timeout_ns)
+                    emit_due(last + timeout_ns - 1)  # the reports before it
                     declare_stale(last + timeout_ns)
             if diagnostics is not None:
                 emit_due(end_ns)
