@@ -170,6 +170,19 @@ def bag_bytes(bag: Path) -> int:
     return sum(p.stat().st_size for p in bag.glob("*.mcap"))
 
 
+def assert_replay_keeps_the_promise(bag: Path, out: Path) -> None:
+    """Replay a node's bag into ``out``: its RotorState and Alert messages come back, in order, within
+    --verify's promise (node and replay are two processes); at least one state."""
+    from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
+
+    replay(bag, output=out, progress=False)
+    diffs = compare_with_recorded(bag, out)
+    assert diffs[ROTOR_STATE].recorded > 0, diffs[ROTOR_STATE].text()
+    for msgtype in (ROTOR_STATE, ALERT):
+        comparison = diffs[msgtype]
+        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()
+
+
 # --------------------------------------------------------------------------- stalls
 
 

@@ -234,17 +234,9 @@ def test_states_under_load_are_the_engine_s_own(run, tmp_path):
     STALE); replaying the recorded bag through a fresh engine, every sample inline, gives the same
     RotorState and Alert messages in the same order, within --verify's promise (node and replay are two
     processes): neither the worker nor the lag changed a state."""
-    from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
-
     values = _last_input(run)
     assert values["lookahead_worker"] == "running", values
     assert int(values["samples_solved_ahead"]) > 0, values
     if SOAK_S > 120:
         pytest.skip("a soak's bag takes a quarter of an hour to replay: checked on CI's 60 s run")
-    out = tmp_path / "replayed"
-    replay(run["bag"], output=out, progress=False)
-    diffs = compare_with_recorded(run["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):  # node and replay are two processes: --verify's promise
-        comparison = diffs[msgtype]
-        assert comparison.recorded > 0 or msgtype == ALERT
-        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()
+    nk.assert_replay_keeps_the_promise(run["bag"], tmp_path / "replayed")

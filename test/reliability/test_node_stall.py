@@ -82,15 +82,7 @@ def test_no_sample_lost_and_no_stale(stalled):
 
 
 def test_replay_reproduces_the_stalled_session(stalled, tmp_path):
-    from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
-
-    out = tmp_path / "replayed"
-    replay(stalled["bag"], output=out, progress=False)
-    diffs = compare_with_recorded(stalled["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):  # node and replay are two processes: --verify's promise
-        comparison = diffs[msgtype]
-        assert comparison.recorded > 0 or msgtype == ALERT
-        assert comparison.recorded == comparison.replayed and comparison.ok, comparison.text()
+    nk.assert_replay_keeps_the_promise(stalled["bag"], tmp_path / "replayed")
 
 
 def test_lag_is_measured_and_reported(stalled):
