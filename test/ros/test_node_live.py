@@ -535,8 +535,10 @@ def test_a_replay_writes_and_publishes_the_node_s_diagnostics(ns, node_a, tmp_pa
     bad = [s for s in replayed[INPUT] if "bad speed samples" in s.message]
     assert bad and "nan" in bad[0].message, [s.message for s in replayed[INPUT]]
     # replay --publish: the same statuses on /diagnostics, for a dashboard.
-    probe = ns.probe(DIAG, name="probe_replay_diag")
-    player = ns.rotor_monitor("replay", str(bag), "--publish", "--rate", "20", "--no-output", name="replay_publish")
+    # (No node runs now: the probe is ready before any publisher, and the player waits for it.)
+    probe = ns.probe(DIAG, SPEED_STATE, name="probe_replay_diag", extra=("--no-wait",))
+    player = ns.rotor_monitor("replay", str(bag), "--publish", "--rate", "20", "--no-output",
+                              "--wait-subscribers", "1", name="replay_publish")  # fmt: skip
     assert player.wait(120) == 0, player.tail()
     probe.wait_for(r'"name": "rotor_monitor: speed input", "message": "bad speed samples', 20, stream="stdout")
     probe.stop()
