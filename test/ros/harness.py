@@ -128,24 +128,36 @@ class RosNamespace:
         self.env.pop("ROS_DOMAIN_ID", None)
         self._count = 0
 
-    def start(self, args: Sequence[str], name: str = "", env: dict[str, str] | None = None) -> Proc:
-        """Start a command inside the namespace."""
+    def start(
+        self,
+        args: Sequence[str],
+        name: str = "",
+        env: dict[str, str | None] | None = None,
+        cwd: Path | None = None,
+    ) -> Proc:
+        """Start a command inside the namespace (``env``: variables to change, None removes one; ``cwd``:
+        its working folder, the namespace's folder by default)."""
         self._count += 1
         name = name or f"proc{self._count}"
         out = self.workdir / f"{self._count:02d}_{name}.out"
         err = self.workdir / f"{self._count:02d}_{name}.err"
-        cmd = ["nsenter", "-t", str(self.pid), "-n", "-m", "--", *args]
+        folder = Path(cwd or self.workdir).resolve()
+        # --wd: entering the mount namespace resets the working folder to / (so relative paths, such
+        # as the node's default recording folder, would land in the host's root).
+        cmd = ["nsenter", "-t", str(self.pid), "-n", "-m", f"--wd={folder}", "--", *args]
+        full_env = {**self.env, **(env or {})}
+        full_env = {k: v for k, v in full_env.items() if v is not None}
         with out.open("wb") as fo, err.open("wb") as fe:
-            popen = subprocess.Popen(
-                cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env={**self.env, **(env or {})}, cwd=self.workdir
-            )
+            popen = subprocess.Popen(cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=full_env, cwd=folder)
         proc = Proc(name, popen, out, err)
         self.procs.append(proc)
         return proc
 
-    def rotor_monitor(self, *args: str, name: str = "") -> Proc:
+    def rotor_monitor(
+        self, *args: str, name: str = "", env: dict[str, str | None] | None = None, cwd: Path | None = None
+    ) -> Proc:
         """``rotor-monitor ARGS`` (the package's CLI) inside the namespace."""
-        return self.start([PYTHON, "-c", CLI_CODE, *args], name=name or (args[0] if args else ""))
+        return self.start([PYTHON, "-c", CLI_CODE, *args], name=name or (args[0] if args else ""), env=env, cwd=cwd)
 
     def probe(self, *specs: str, name: str = "probe", extra: Sequence[str] = ()) -> Proc:
         """Start test/ros/probe.py on ``topic=type`` specs; returns once it is subscribed and matched."""
