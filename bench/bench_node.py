@@ -33,11 +33,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from rotor_monitor.ros.dds_env import with_dds_env
+
 REPO = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 CLI = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
 INSIDE = "ROTOR_MONITOR_BENCH_INSIDE"
-DDS_ENV = {"FASTDDS_BUILTIN_TRANSPORTS": "SHM", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
 _STAMP = struct.Struct("<iI")
 
 
@@ -111,7 +112,7 @@ def percentile(values: list[float], q: float) -> float:
 def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") -> dict:
     import psutil
 
-    env = {**os.environ, **DDS_ENV, "PYTHONUNBUFFERED": "1"}
+    env = {**with_dds_env(os.environ), "PYTHONUNBUFFERED": "1"}
     work = Path(tempfile.mkdtemp(prefix="bench_node_"))
     procs: list[subprocess.Popen] = []
 

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rotor_monitor.ros.dds_env import with_dds_env
+
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 PYTHON = sys.executable
@@ -45,8 +47,8 @@ def engine_baseline(samples: int = 400) -> float:
 def run_suite(paths: list[str], env_extra: dict[str, str], timeout_s: float) -> tuple[dict, int, float]:
     """pytest on ``paths`` in a fresh network namespace (as scripts/test.sh); returns the figures."""
     out = Path(tempfile.mkdtemp(prefix="bench_reliability_")) / "figures.json"
-    env = {**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "SHM", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "PYTHONDONTWRITEBYTECODE": "1", "ROTOR_MONITOR_RELIABILITY_RESULTS": str(out), **env_extra}  # fmt: skip
+    env = {**with_dds_env(os.environ), "PYTHONDONTWRITEBYTECODE": "1", "ROTOR_MONITOR_RELIABILITY_RESULTS": str(out),
+           **env_extra}  # fmt: skip
     cmd = [PYTHON, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-o", "addopts=", *paths]
     if os.geteuid() == 0 and shutil.which("unshare"):
         cmd = ["unshare", "-n", "bash", "-c", 'ip link set lo up && exec "$@"', "bash", *cmd]

@@ -4,9 +4,10 @@ Real processes over real DDS: the node (``rotor-monitor run``, recording the ses
 for the pump's control stack (``rotor-monitor simulate``) publishing a start-up, a run-up through
 the first critical speed, a dwell near it, operation in the allowed range and a run-down. This
 process listens to ``~/state`` and ``~/alerts`` for the live view, then writes the report of the
-recorded bag. Every process runs with Fast DDS on shared memory only and localhost discovery, and
-(as root, where ``unshare`` works) inside a fresh network and mount namespace with its own
-``/dev/shm``, so that no DDS traffic leaves the demo. Exit status 0 only if the expected alerts fired.
+recorded bag. Every process (this one too) runs with config/fastdds_loopback.xml (data over shared
+memory, discovery over UDP on 127.0.0.1, no socket on any other address) and (as root, where
+``unshare`` works) inside a fresh network and mount namespace with its own ``/dev/shm``, so that no
+DDS traffic leaves the demo. Exit status 0 only if the expected alerts fired.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.ros.dds_env import set_dds_env, with_dds_env
 
 LEVEL_NAMES = ("OK", "WARN", "ERROR", "STALE")
 ANSI_LEVEL = ("\033[32m", "\033[33m", "\033[31m", "\033[35m")  # green, yellow, red, magenta
@@ -31,7 +33,6 @@ ANSI_RESET = "\033[0m"
 ANSI_BOLD = "\033[1m"
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 NS_ENV = "ROTOR_MONITOR_DEMO_NAMESPACE"
-DDS_ENV = {"FASTDDS_BUILTIN_TRANSPORTS": "SHM", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
 CLI = ("-c", "import sys; from rotor_monitor.cli import main; sys.exit(main())")
 STATE_TOPIC = "/rotor_monitor/state"
 ALERTS_TOPIC = "/rotor_monitor/alerts"
@@ -359,7 +360,7 @@ def reexec_in_namespace(argv: Sequence[str]) -> int | None:
     prefix = namespace_command()
     if prefix is None:
         return None
-    env = {**os.environ, **DDS_ENV, NS_ENV: "1"}
+    env = {**with_dds_env(os.environ), NS_ENV: "1"}
     env.pop("ROS_DOMAIN_ID", None)
     try:
         return subprocess.run([*prefix, sys.executable, *CLI, "demo", *argv], env=env, check=False).returncode
@@ -475,7 +476,7 @@ def run_demo(options: DemoOptions, view: LiveView | None = None) -> int:
     stamp = time.strftime("%Y_%m_%d-%H_%M_%S")
     logs = options.out.resolve() / f"demo_logs_{stamp}"
     logs.mkdir(parents=True, exist_ok=True)
-    env = {**os.environ, **DDS_ENV, "PYTHONUNBUFFERED": "1", "RCUTILS_LOGGING_BUFFERED_STREAM": "0"}
+    env = {**with_dds_env(os.environ), "PYTHONUNBUFFERED": "1", "RCUTILS_LOGGING_BUFFERED_STREAM": "0"}
     before = _bag_dirs(bags)
 
     node_args = [
@@ -504,10 +505,11 @@ def run_demo(options: DemoOptions, view: LiveView | None = None) -> int:
     )
     inside = os.environ.get(NS_ENV) == "1"
     view.line(
-        "DDS: shared memory only, localhost discovery"
+        "DDS: data over shared memory, discovery on 127.0.0.1 only (config/fastdds_loopback.xml)"
         + (", inside a fresh network + mount namespace" if inside else " (no own namespace: needs root and unshare)")
     )
     outcome = Outcome()
+    set_dds_env(os.environ)  # this process's own participant (the live view) too, not only the children
     rclpy.init(args=["rotor-monitor-demo"])
     node = rclpy.create_node("rotor_monitor_demo_view")
     executor = SingleThreadedExecutor()

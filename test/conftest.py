@@ -7,10 +7,12 @@ from pathlib import Path
 
 import pytest
 
+from rotor_monitor.ros.dds_env import set_dds_env
 from test.ros.harness import namespaces_available
 
-os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# Every ROS participant of the suite (in this process or a child that copies os.environ): shared
+# memory, sockets on 127.0.0.1 only (config/fastdds_loopback.xml, rotor_monitor/ros/dds_env.py).
+set_dds_env(os.environ)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 REPO = Path(__file__).resolve().parent.parent

@@ -26,6 +26,7 @@ from rotor_monitor.demo import (
     format_status,
     progress_bar,
 )
+from rotor_monitor.ros.dds_env import with_dds_env
 
 REPO = Path(__file__).resolve().parent.parent
 CLI_CODE = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
@@ -142,7 +143,7 @@ def test_quick_demo_end_to_end(tmp_path: Path) -> None:
     """`rotor-monitor demo --quick`: exit 0, the bag and report it prints exist, every check passed."""
     from test.test_report import generic_analyzers, matches, mcap_messages
 
-    env = {**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": "SHM", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    env = with_dds_env(os.environ)
     env.pop("ROS_DOMAIN_ID", None)
     bags, out = tmp_path / "bags", tmp_path / "out"
     proc = subprocess.run(

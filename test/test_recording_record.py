@@ -14,6 +14,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
+from rotor_monitor.ros.dds_env import with_dds_env
+
 REPO = Path(__file__).resolve().parent.parent
 VENV_BIN = Path(sys.executable).parent
 
@@ -54,7 +56,7 @@ def test_record_command_records_discovered_types_and_qos(tmp_path):
     pub = tmp_path / "pub.py"
     pub.write_text(PUBLISHER)
     out = tmp_path / "bag"
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = with_dds_env(os.environ)
     script = (
         'ip link set lo up && "$0" "$1" & pub=$!; '
         '"$2" record /chatter /speed /latched /never_published -o "$3" --duration 60 --max-bag-size 4000 & rec=$!; '

@@ -32,6 +32,7 @@ from rotor_monitor.recording.replay import (
     replay,
 )
 from rotor_monitor.recording.synthetic import record_synthetic_session
+from rotor_monitor.ros.dds_env import with_dds_env
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = REPO / "config" / "pump_rotor.yaml"
@@ -264,7 +265,7 @@ def test_publish_plays_the_session_on_ros_topics(session, tmp_path):
     sub = tmp_path / "sub.py"
     sub.write_text(SUBSCRIBER)
     recorded = decoded_topic(session, ROTOR_STATE)
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = with_dds_env(os.environ)
     script = (
         'ip link set lo up && "$0" "$1" "$2" > "$4" & sub=$!; '
         '"$3" replay "$5" --publish --rate 2 --wait-subscribers 1 --no-output --quiet; rc=$?; wait $sub; exit $rc'

@@ -6,11 +6,19 @@
   demo (which starts the node and the simulator by argument list, never through a shell) and in the
   engine's lookahead (which starts ``python -m rotor_monitor.engine.lookahead``, talking over its pipes).
 - Dynamic imports only of names built from constants or of ``<pkg>.msg`` message modules.
+- DDS on loopback only: config/fastdds_loopback.xml allows no socket beyond 127.0.0.1, every process
+  the project starts gets it from rotor_monitor/ros/dds_env.py or scripts/env.sh (the live check of
+  the sockets is test/ros/test_loopback_only.py).
 """
 
 from __future__ import annotations
 
 import ast
+import ipaddress
+import os
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
@@ -102,3 +110,93 @@ def test_every_yaml_load_in_the_package_is_safe() -> None:
         text = path.read_text()
         for bad in ("yaml.Loader", "UnsafeLoader", "FullLoader", "unsafe_load", "full_load"):
             assert bad not in text, f"{path}: {bad}"
+
+
+# --------------------------------------------------------------------------- DDS on loopback only
+
+REPO = PACKAGE.parent
+FASTDDS_NS = "{http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles}"
+
+
+def _profile() -> ET.Element:
+    from rotor_monitor.ros.dds_env import loopback_profile_path
+
+    return ET.parse(loopback_profile_path()).getroot()
+
+
+def _tag(element: ET.Element) -> str:
+    return element.tag.removeprefix(FASTDDS_NS)
+
+
+def test_the_loopback_profile_keeps_every_socket_on_127_0_0_1() -> None:
+    """config/fastdds_loopback.xml: SHM + UDPv4 whitelisted to loopback, no built-in transports, no
+    multicast, every address 127.0.0.1 (test/ros/test_loopback_only.py checks the sockets live)."""
+    root = _profile()
+    descriptors = {d.findtext(f"{FASTDDS_NS}transport_id"): d for d in root.iter(f"{FASTDDS_NS}transport_descriptor")}
+    participants = list(root.iter(f"{FASTDDS_NS}participant"))
+    assert len(participants) == 1 and participants[0].get("is_default_profile") == "true"
+    rtps = participants[0].find(f"{FASTDDS_NS}rtps")
+    assert rtps.findtext(f"{FASTDDS_NS}useBuiltinTransports") == "false"
+    used = [t.text for t in rtps.find(f"{FASTDDS_NS}userTransports")]
+    assert set(used) == set(descriptors), "every descriptor used, none undefined"
+    types = sorted(descriptors[t].findtext(f"{FASTDDS_NS}type") for t in used)
+    assert types == ["SHM", "UDPv4"]
+    for descriptor in descriptors.values():
+        if descriptor.findtext(f"{FASTDDS_NS}type") == "UDPv4":
+            whitelist = [a.text for a in descriptor.find(f"{FASTDDS_NS}interfaceWhiteList")]
+            assert whitelist and all(ipaddress.ip_address(a).is_loopback for a in whitelist), whitelist
+    # a unicast metatraffic locator (else Fast DDS adds the multicast one), no multicast anywhere
+    assert rtps.find(f"{FASTDDS_NS}builtin/{FASTDDS_NS}metatrafficUnicastLocatorList") is not None
+    assert not [_tag(e) for e in root.iter() if "multicast" in _tag(e).lower()]
+    addresses = [a.text for a in rtps.iter(f"{FASTDDS_NS}address")]
+    assert addresses and all(ipaddress.ip_address(a).is_loopback for a in addresses), addresses
+
+
+def test_the_dds_environment_selects_the_profile_the_wheel_reads() -> None:
+    from rotor_monitor.ros.dds_env import PROFILE_VARIABLE, REMOVED_VARIABLES, dds_env, with_dds_env
+
+    env = dds_env()
+    profile = Path(env[PROFILE_VARIABLE])
+    assert profile.is_absolute() and profile == (REPO / "config" / "fastdds_loopback.xml").resolve()
+    # LOCALHOST would add rmw_fastrtps's own UDP transport, bound to 0.0.0.0 (see dds_env.py)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    assert env["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM" and env["SKIP_DEFAULT_XML_FILE"] == "1"
+    assert not set(REMOVED_VARIABLES) & set(with_dds_env({"ROS_LOCALHOST_ONLY": "1", "ROS_DISCOVERY_SERVER": "x"}))
+    # the Fast DDS library of this venv knows the variable (2.x: FASTRTPS_..., 3.x: FASTDDS_...)
+    libraries = sorted((Path(sys.prefix) / "lib").glob("libfastrtps.so.*.*.*"))
+    assert libraries, "no libfastrtps in the venv"
+    assert f"{PROFILE_VARIABLE}\0".encode() in libraries[-1].read_bytes()
+
+
+def test_env_sh_sets_the_same_dds_environment() -> None:
+    from rotor_monitor.ros.dds_env import REMOVED_VARIABLES, dds_env
+
+    base = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "ROS_LOCALHOST_ONLY": "1", "ROS_DISCOVERY_SERVER": "x"}
+    proc = subprocess.run(
+        ["bash", "-c", 'source "$0" && env -0', str(REPO / "scripts" / "env.sh")],
+        capture_output=True, text=True, env=base, cwd="/", timeout=30, check=True,
+    )  # fmt: skip
+    assert not proc.stderr, proc.stderr
+    env = dict(item.split("=", 1) for item in proc.stdout.split("\0") if "=" in item)
+    for name, value in dds_env().items():
+        assert env.get(name) == value, name
+    assert not set(REMOVED_VARIABLES) & set(env)
+
+
+def test_every_place_that_sets_up_dds_uses_the_shared_environment() -> None:
+    """Processes get their DDS variables from with_dds_env (Python) or scripts/env.sh only."""
+    allowed = {
+        "rotor_monitor/ros/dds_env.py",
+        "scripts/env.sh",
+        "test/reliability/test_security_posture.py",
+        "test/ros/test_loopback_only.py",  # the bad cases: the environment without the profile
+    }
+    found = []
+    for folder in ("rotor_monitor", "test", "bench", "scripts", ".ci"):
+        for path in (REPO / folder).rglob("*"):
+            if path.is_file() and path.suffix in {".py", ".sh", ""} and "__pycache__" not in path.parts:
+                text = path.read_text(errors="replace")
+                names = ("FASTDDS_BUILTIN_TRANSPORTS", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES")
+                if any(n in text for n in names):
+                    found.append(str(path.relative_to(REPO)))
+    assert "scripts/env.sh" in found and not set(found) - allowed, sorted(set(found) - allowed)

@@ -19,6 +19,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from rotor_monitor.ros.dds_env import with_dds_env
+
 REPO = Path(__file__).resolve().parents[2]
 PYTHON = sys.executable
 VENV_BIN = Path(PYTHON).parent
@@ -27,9 +29,8 @@ HERE = Path(__file__).resolve().parent
 # The installed entry point's code, run by this venv's Python (no console script needed).
 CLI_CODE = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
 
+# config/fastdds_loopback.xml (shared memory, sockets on 127.0.0.1 only): see rotor_monitor/ros/dds_env.py.
 DDS_ENV = {
-    "FASTDDS_BUILTIN_TRANSPORTS": "SHM",
-    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
     "PYTHONDONTWRITEBYTECODE": "1",
     "PYTHONUNBUFFERED": "1",
     "RCUTILS_LOGGING_BUFFERED_STREAM": "0",
@@ -124,7 +125,7 @@ class RosNamespace:
             err = self.holder.stderr.read() if self.holder.stderr else ""
             raise RuntimeError(f"could not create the namespace: {line!r} {err}")
         self.pid = int(line)
-        self.env = {**os.environ, **DDS_ENV}
+        self.env = with_dds_env({**os.environ, **DDS_ENV})
         self.env.pop("ROS_DOMAIN_ID", None)
         self._count = 0
 
