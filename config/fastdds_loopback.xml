@@ -1,16 +1,20 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Fast DDS 2.14 profile of the project's processes: data over shared memory, every socket on 127.0.0.1.
+  Fast DDS 2.14 profile of the project's processes: data over shared memory, every socket Fast DDS
+  receives on bound to 127.0.0.1.
 
-  Selected by FASTRTPS_DEFAULT_PROFILES_FILE (the variable Fast DDS 2.x reads) together with
-  ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT (scripts/env.sh, rotor_monitor/ros/dds_env.py). Not with
-  LOCALHOST: for LOCALHOST, rmw_fastrtps (Jazzy) adds a shared-memory and a UDPv4 transport of its own,
-  with no interface whitelist, after this profile is loaded; that UDPv4 transport binds 0.0.0.0.
+  Selected by FASTRTPS_DEFAULT_PROFILES_FILE (the variable Fast DDS 2.x reads), next to the mandated
+  FASTDDS_BUILTIN_TRANSPORTS=SHM and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (scripts/env.sh,
+  rotor_monitor/ros/dds_env.py). For LOCALHOST, rmw_fastrtps (Jazzy) loads this profile, then switches
+  the built-in transports off and appends a shared-memory and a UDPv4 transport of its own, the UDPv4
+  one with no interface whitelist. Transports open their input ports in the order they were added, so
+  this profile's UDPv4 transport binds 127.0.0.1:<port> first and rmw's bind of 0.0.0.0:<port> fails:
+  rmw's transport keeps only its send socket, 0.0.0.0:<ephemeral>, which nothing reads. No profile
+  can remove that one. Without this profile, rmw's transport binds the receiving ports on 0.0.0.0.
 
-  - Transports: shared memory and UDPv4 whitelisted to 127.0.0.1 (the same pair rmw_fastrtps uses for
-    LOCALHOST, with the same 32 initial-peer ports), no built-in transports (so FASTDDS_BUILTIN_TRANSPORTS
-    has no effect while this profile is loaded), no UDPv6, no TCP. Between processes of one machine
-    Fast DDS sends user data over shared memory; discovery goes over UDP on 127.0.0.1.
+  - Transports: shared memory and UDPv4 whitelisted to 127.0.0.1 (the pair rmw_fastrtps uses for
+    LOCALHOST, with the same 32 initial-peer ports), no built-in transports, no UDPv6, no TCP. Between
+    processes of one machine Fast DDS sends user data over shared memory; discovery goes over UDP.
   - Discovery: unicast on 127.0.0.1 only (a unicast metatraffic locator, so no multicast locator is
     created), initial peers 127.0.0.1: the participants of this machine at ports 7410 + 2 n.
 -->

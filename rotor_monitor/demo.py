@@ -4,10 +4,11 @@ Real processes over real DDS: the node (``rotor-monitor run``, recording the ses
 for the pump's control stack (``rotor-monitor simulate``) publishing a start-up, a run-up through
 the first critical speed, a dwell near it, operation in the allowed range and a run-down. This
 process listens to ``~/state`` and ``~/alerts`` for the live view, then writes the report of the
-recorded bag. Every process (this one too) runs with config/fastdds_loopback.xml (data over shared
-memory, discovery over UDP on 127.0.0.1, no socket on any other address) and (as root, where
-``unshare`` works) inside a fresh network and mount namespace with its own ``/dev/shm``, so that no
-DDS traffic leaves the demo. Exit status 0 only if the expected alerts fired.
+recorded bag. Every process (this one too) runs with SHM, LOCALHOST and config/fastdds_loopback.xml
+(rotor_monitor/ros/dds_env.py: data over shared memory, discovery to 127.0.0.1, every receiving
+socket on 127.0.0.1) and (as root, where ``unshare`` works) inside a fresh network and mount
+namespace with its own ``/dev/shm``, so that no DDS traffic leaves the demo. Exit status 0 only if
+the expected alerts fired.
 """
 
 from __future__ import annotations

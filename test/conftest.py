@@ -10,8 +10,8 @@ import pytest
 from rotor_monitor.ros.dds_env import set_dds_env
 from test.ros.harness import namespaces_available
 
-# Every ROS participant of the suite (in this process or a child that copies os.environ): shared
-# memory, sockets on 127.0.0.1 only (config/fastdds_loopback.xml, rotor_monitor/ros/dds_env.py).
+# Every ROS participant of the suite (in this process or a child that copies os.environ): SHM,
+# LOCALHOST and config/fastdds_loopback.xml, receiving sockets on 127.0.0.1 (rotor_monitor/ros/dds_env.py).
 set_dds_env(os.environ)
 os.environ.setdefault("MPLBACKEND", "Agg")
 

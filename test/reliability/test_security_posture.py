@@ -6,8 +6,9 @@
   demo (which starts the node and the simulator by argument list, never through a shell) and in the
   engine's lookahead (which starts ``python -m rotor_monitor.engine.lookahead``, talking over its pipes).
 - Dynamic imports only of names built from constants or of ``<pkg>.msg`` message modules.
-- DDS on loopback only: config/fastdds_loopback.xml allows no socket beyond 127.0.0.1, every process
-  the project starts gets it from rotor_monitor/ros/dds_env.py or scripts/env.sh (the live check of
+- DDS on loopback only: every process the project starts gets FASTDDS_BUILTIN_TRANSPORTS=SHM,
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and config/fastdds_loopback.xml (which binds every port Fast
+  DDS receives on to 127.0.0.1) from rotor_monitor/ros/dds_env.py or scripts/env.sh (the live check of
   the sockets is test/ros/test_loopback_only.py).
 """
 
@@ -158,10 +159,14 @@ def test_the_dds_environment_selects_the_profile_the_wheel_reads() -> None:
     env = dds_env()
     profile = Path(env[PROFILE_VARIABLE])
     assert profile.is_absolute() and profile == (REPO / "config" / "fastdds_loopback.xml").resolve()
-    # LOCALHOST would add rmw_fastrtps's own UDP transport, bound to 0.0.0.0 (see dds_env.py)
-    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
-    assert env["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM" and env["SKIP_DEFAULT_XML_FILE"] == "1"
-    assert not set(REMOVED_VARIABLES) & set(with_dds_env({"ROS_LOCALHOST_ONLY": "1", "ROS_DISCOVERY_SERVER": "x"}))
+    # the developer guide's rule for every rclpy process, plus the profile (see dds_env.py)
+    assert env["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM" and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert env["SKIP_DEFAULT_XML_FILE"] == "1"
+    # under LOCALHOST, static peers would become initial peers, reached through rmw's 0.0.0.0 socket
+    assert {"ROS_LOCALHOST_ONLY", "ROS_DISCOVERY_SERVER", "ROS_STATIC_PEERS"} <= set(REMOVED_VARIABLES)
+    conflicting = {"ROS_LOCALHOST_ONLY": "1", "ROS_DISCOVERY_SERVER": "x", "ROS_STATIC_PEERS": "192.0.2.1"}
+    assert not set(REMOVED_VARIABLES) & set(with_dds_env(conflicting))
+    assert with_dds_env({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     # the Fast DDS library of this venv knows the variable (2.x: FASTRTPS_..., 3.x: FASTDDS_...)
     libraries = sorted((Path(sys.prefix) / "lib").glob("libfastrtps.so.*.*.*"))
     assert libraries, "no libfastrtps in the venv"
@@ -171,13 +176,21 @@ def test_the_dds_environment_selects_the_profile_the_wheel_reads() -> None:
 def test_env_sh_sets_the_same_dds_environment() -> None:
     from rotor_monitor.ros.dds_env import REMOVED_VARIABLES, dds_env
 
-    base = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "ROS_LOCALHOST_ONLY": "1", "ROS_DISCOVERY_SERVER": "x"}
+    base = {
+        "PATH": os.environ.get("PATH", "/usr/bin:/bin"),
+        "ROS_LOCALHOST_ONLY": "1",
+        "ROS_DISCOVERY_SERVER": "x",
+        "ROS_STATIC_PEERS": "192.0.2.1",
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
+        "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
+    }
     proc = subprocess.run(
         ["bash", "-c", 'source "$0" && env -0', str(REPO / "scripts" / "env.sh")],
         capture_output=True, text=True, env=base, cwd="/", timeout=30, check=True,
     )  # fmt: skip
     assert not proc.stderr, proc.stderr
     env = dict(item.split("=", 1) for item in proc.stdout.split("\0") if "=" in item)
+    assert env.get("FASTDDS_BUILTIN_TRANSPORTS") == "SHM" and env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST"
     for name, value in dds_env().items():
         assert env.get(name) == value, name
     assert not set(REMOVED_VARIABLES) & set(env)

@@ -29,7 +29,7 @@ HERE = Path(__file__).resolve().parent
 # The installed entry point's code, run by this venv's Python (no console script needed).
 CLI_CODE = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
 
-# config/fastdds_loopback.xml (shared memory, sockets on 127.0.0.1 only): see rotor_monitor/ros/dds_env.py.
+# Added to with_dds_env (SHM, LOCALHOST, config/fastdds_loopback.xml): see rotor_monitor/ros/dds_env.py.
 DDS_ENV = {
     "PYTHONDONTWRITEBYTECODE": "1",
     "PYTHONUNBUFFERED": "1",
