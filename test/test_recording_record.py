@@ -14,6 +14,9 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
+from rotor_monitor.ros.dds_env import with_dds_env
+from test.rosbag2_qos import bag_qos_problems, decode_metadata_file
+
 REPO = Path(__file__).resolve().parent.parent
 VENV_BIN = Path(sys.executable).parent
 
@@ -54,7 +57,7 @@ def test_record_command_records_discovered_types_and_qos(tmp_path):
     pub = tmp_path / "pub.py"
     pub.write_text(PUBLISHER)
     out = tmp_path / "bag"
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = with_dds_env(os.environ)
     script = (
         'ip link set lo up && "$0" "$1" & pub=$!; '
         '"$2" record /chatter /speed /latched /never_published -o "$3" --duration 60 --max-bag-size 4000 & rec=$!; '
@@ -77,6 +80,10 @@ def test_record_command_records_discovered_types_and_qos(tmp_path):
     assert speed_qos["reliability"] == "best_effort"  # (DDS discovery does not carry the depth)
     latched_qos = topics["/latched"]["topic_metadata"]["offered_qos_profiles"][0]
     assert latched_qos["durability"] == "transient_local"
+    problems = bag_qos_problems(out)  # rosbag2's reading, metadata.yaml and every MCAP channel
+    assert problems == [], problems
+    chatter = decode_metadata_file(out)[1]["/chatter"]
+    assert [(q.reliability, q.durability, q.liveliness) for q in chatter] == [(1, 2, 1)]  # reliable volatile automatic
 
     with AnyReader([out]) as reader:
         got: dict[str, list] = {}

@@ -32,6 +32,7 @@ from rotor_monitor.recording.replay import (
     replay,
 )
 from rotor_monitor.recording.synthetic import record_synthetic_session
+from rotor_monitor.ros.dds_env import with_dds_env
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = REPO / "config" / "pump_rotor.yaml"
@@ -50,10 +51,12 @@ def test_replay_with_recorded_config_reproduces_states_and_alerts(session, tmp_p
     summary = replay(session, output=out)
     assert not summary.what_if and summary.config_source == "recorded"
     diffs = compare_with_recorded(session, out)
-    n_states, n_replayed, first = diffs[ROTOR_STATE]
-    assert n_states == 351 and n_replayed == 351 and first == -1
-    n_alerts, n_replayed_alerts, first_alert = diffs[ALERT]
-    assert n_alerts >= 2 and n_replayed_alerts == n_alerts and first_alert == -1
+    # Recorded and replayed in this process, so with one OpenBLAS kernel: bit for bit (array alignment
+    # changes no bit of dgeev within a process; across processes --verify's tolerance is the promise).
+    states, alerts = diffs[ROTOR_STATE], diffs[ALERT]
+    assert states.recorded == 351 and states.replayed == 351 and states.bit_identical, states.text()
+    assert alerts.recorded >= 2 and alerts.replayed == alerts.recorded and alerts.bit_identical, alerts.text()
+    assert states.floats > 351 * 20  # every float field of every state was compared
 
     # Independent decoder (mcap_ros2) on the output: stamps come from the samples, not the wall clock.
     recorded = decoded_topic(session, ROTOR_STATE)
@@ -126,7 +129,8 @@ def test_what_if_with_worn_clearance(session, tmp_path):
     # A worn clearance softens the bearings: the 1x criticals move; the answer differs from the recording.
     base = [w.critical.speed_rad_s for w in MonitorEngine(load_config(CONFIG)).watched_criticals]
     assert [a.critical_rad_s for a in summary.approaches] != pytest.approx(base)
-    assert compare_with_recorded(session, out)[ROTOR_STATE][2] >= 0  # differs
+    differs = compare_with_recorded(session, out)[ROTOR_STATE]  # far beyond --verify's tolerance
+    assert not differs.ok and differs.first_float_outside is not None, differs.text()
     # Same answer as the engine fed directly with the same samples and the other config.
     engine = MonitorEngine(load_config(worn))
     recorded = decoded_topic(session, ROTOR_STATE)
@@ -214,7 +218,7 @@ def test_damaged_bag_gives_clear_error_and_nothing_is_overwritten(session, tmp_p
     assert (out / "precious.txt").exists()
     assert cli_main(["replay", str(session), "-o", str(out), "--overwrite", "--quiet", "--verify"]) == 0
     assert not (out / "precious.txt").exists()
-    assert compare_with_recorded(session, out)[ROTOR_STATE][2] == -1
+    assert compare_with_recorded(session, out)[ROTOR_STATE].bit_identical  # in this process: bit for bit
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no partial left behind
 
 
@@ -264,7 +268,7 @@ def test_publish_plays_the_session_on_ros_topics(session, tmp_path):
     sub = tmp_path / "sub.py"
     sub.write_text(SUBSCRIBER)
     recorded = decoded_topic(session, ROTOR_STATE)
-    env = dict(os.environ, FASTDDS_BUILTIN_TRANSPORTS="SHM", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = with_dds_env(os.environ)
     script = (
         'ip link set lo up && "$0" "$1" "$2" > "$4" & sub=$!; '
         '"$3" replay "$5" --publish --rate 2 --wait-subscribers 1 --no-output --quiet; rc=$?; wait $sub; exit $rc'
@@ -286,3 +290,59 @@ def test_publish_plays_the_session_on_ros_topics(session, tmp_path):
     assert [g[0] for g in got] == sorted(g[0] for g in got)
     for stamp, speed, level in got:
         assert by_stamp[stamp].speed_raw_rad_s == speed and by_stamp[stamp].level == level
+
+
+def test_replay_runs_the_recorded_parameter_overrides(tmp_path):
+    """The node records its config as the file's text plus a comment block of its ROS parameter
+    overrides (here monitor.dwell_limit_s 0.5 s instead of the file's 10 s); the replay runs the config
+    the node ran, so a 2 s dwell at 150 rad/s gives CRITICAL_DWELL in both."""
+    from rotor_monitor.config import OVERRIDES_MARK
+
+    config = tmp_path / "overridden.yaml"
+    config.write_text(CONFIG.read_text() + f"\n{OVERRIDES_MARK}\n# monitor:\n#   dwell_limit_s: 0.5\n")
+    bag = record_synthetic_session(tmp_path, config_path=config, profile=((0.0, 150.0), (2.0, 150.0)), name="dwell")
+    assert "CRITICAL_DWELL" in [a.code for a in decoded_topic(bag, ALERT)]
+    out = tmp_path / "replayed"
+    summary = replay(bag, output=out, progress=False)
+    assert not summary.what_if
+    diffs = compare_with_recorded(bag, out)
+    states, alerts = diffs[ROTOR_STATE], diffs[ALERT]
+    assert states.recorded == states.replayed == 201 and states.bit_identical, states.text()  # one process
+    assert alerts.replayed == alerts.recorded and alerts.bit_identical, alerts.text()
+
+
+def test_replay_diagnostics_of_a_foreign_bag_with_a_silence(tmp_path):
+    """A control stack's MCAP bag (Float64 on /speed, 100 Hz) that falls silent from 2 s to 10 s and has a
+    NaN sample at 10.5 s: the replay's /diagnostics say so as the node would have, in bag time: periodic
+    reports (1 s) through the silence too, the input STALE from 2 s + the 1 s timeout until the samples
+    resume, a bad-sample WARN after the NaN; the hardware_id of a node at the root (the rotor's name)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from rotor_monitor.recording.replay import DIAGNOSTICS
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    t0 = 1_800_000_000_000_000_000
+    times_s = [k / 100 for k in range(201)] + [10.0 + k / 100 for k in range(101)]
+    bag = tmp_path / "stack"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conn = writer.add_connection("/speed", "std_msgs/msg/Float64", typestore=ts)
+        for t_s in times_s:
+            value = math.nan if t_s == 10.5 else 120.0 + t_s
+            data = ts.serialize_cdr(ts.types["std_msgs/msg/Float64"](data=value), "std_msgs/msg/Float64")
+            writer.write(conn, t0 + round(t_s * 1e9), data)
+    out = tmp_path / "out"
+    replay(bag, config_path=CONFIG, output=out, progress=False)
+    reports = decoded_topic(out, DIAGNOSTICS)
+    stamps_s = [(r.header.stamp.sec * 10**9 + r.header.stamp.nanosec - t0) / 1e9 for r in reports]
+    assert stamps_s == sorted(stamps_s) and stamps_s[0] == 0.0
+    assert {s.hardware_id for r in reports for s in r.status} == {load_config(CONFIG).rotor.name}
+    inputs = [(t, s) for t, r in zip(stamps_s, reports) for s in r.status if s.name == "rotor_monitor: speed input"]
+    in_silence = [(t, int(s.level)) for t, s in inputs if 2.0 < t < 10.0]
+    assert [round(t, 6) for t, _ in in_silence] == [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], in_silence  # every 1 s
+    assert all(level == 3 for _, level in in_silence), in_silence  # STALE from 3.0 s (the declaration)
+    assert [int(s.level) for t, s in inputs if t == 10.0][-1] < 3  # the first sample after it clears it
+    bad = [(t, s) for t, s in inputs if t >= 10.5 and "bad speed samples" in s.message]
+    assert bad and bad[0][0] == 10.5 and int(bad[0][1].level) == 1, [(t, s.message) for t, s in inputs]
+    values = {kv.key: kv.value for kv in bad[0][1].values}
+    assert values["bad_nan"] == "1" and values["lag_max_s"] == "nan" and values["lookahead_worker"] == "off"

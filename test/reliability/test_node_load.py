@@ -229,20 +229,14 @@ def test_bag_size_as_predicted(run):
 
 
 def test_states_under_load_are_the_engine_s_own(run, tmp_path):
-    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog);
-    replaying the recorded bag through a fresh engine, every sample inline, gives the same RotorState
-    and Alert messages, in the same order: the worker changed no bit."""
-    from rotor_monitor.recording.replay import ALERT, ROTOR_STATE, compare_with_recorded, replay
-
+    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog) and
+    the node ran behind its input (more than the stale timeout on a slow host, which must not make it
+    STALE); replaying the recorded bag through a fresh engine, every sample inline, gives the same
+    RotorState and Alert messages in the same order, within --verify's promise (node and replay are two
+    processes): neither the worker nor the lag changed a state."""
     values = _last_input(run)
     assert values["lookahead_worker"] == "running", values
     assert int(values["samples_solved_ahead"]) > 0, values
     if SOAK_S > 120:
         pytest.skip("a soak's bag takes a quarter of an hour to replay: checked on CI's 60 s run")
-    out = tmp_path / "replayed"
-    replay(run["bag"], output=out, progress=False)
-    diffs = compare_with_recorded(run["bag"], out)
-    for msgtype in (ROTOR_STATE, ALERT):
-        recorded, replayed, first = diffs[msgtype]
-        assert recorded > 0 or msgtype == ALERT
-        assert (recorded, first) == (replayed, -1), (msgtype, diffs[msgtype])
+    nk.assert_replay_keeps_the_promise(run["bag"], tmp_path / "replayed")

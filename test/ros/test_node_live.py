@@ -33,18 +33,24 @@ INPUT = "rotor_monitor: speed input"
 # --------------------------------------------------------------------------- helpers
 
 
-def same(a: object, b: object, path: str = "") -> None:
-    """Recursive exact equality with NaN == NaN; fails naming the first differing field."""
+def same(a: object, b: object, path: str = "", *, exact: bool = False) -> None:
+    """Recursive equality under `replay --verify`'s promise (the node and this test are two processes,
+    whose OpenBLAS kernels may differ): discrete values exact, floats within its tolerance, NaN == NaN;
+    ``exact``: floats bit for bit too. Fails naming the first differing field."""
+    from rotor_monitor.recording.replay import floats_agree
+
     if isinstance(a, dict) and isinstance(b, dict):
         assert a.keys() == b.keys(), f"{path}: keys {sorted(a)} != {sorted(b)}"
         for key in a:
-            same(a[key], b[key], f"{path}.{key}")
+            same(a[key], b[key], f"{path}.{key}", exact=exact)
     elif isinstance(a, list) and isinstance(b, list):
         assert len(a) == len(b), f"{path}: {len(a)} items != {len(b)}"
         for i, (x, y) in enumerate(zip(a, b)):
-            same(x, y, f"{path}[{i}]")
+            same(x, y, f"{path}[{i}]", exact=exact)
     elif isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return
+    elif isinstance(a, float) and isinstance(b, float) and not exact:
+        assert floats_agree(a, b), f"{path}: {a!r} != {b!r} beyond --verify's tolerance"
     else:
         assert a == b, f"{path}: {a!r} != {b!r}"
 
@@ -135,7 +141,9 @@ def run_up(ns, node_a, node_b):
     )  # fmt: skip
     assert sim.wait(120) == 0, sim.tail()
     probe.wait_for("STALE_INPUT", 20, stream="stdout")  # the node notices the silence after 1 s
-    probe.wait_for(r'"level": 3, "name": "rotor_monitor: speed input"', 10, stream="stdout")  # and says so
+    # and says so (not the STALE of a node that had no sample yet, before the run-up)
+    probe.wait_for(r'"level": 3, "name": "rotor_monitor: speed input", "message": "no speed sample for', 10,
+                   stream="stdout")  # fmt: skip
     probe.stop()
     return probe, sim
 
@@ -263,12 +271,12 @@ def test_late_subscriber_gets_current_alert_and_campbell(ns, run_up, engine_conf
     late.stop()
     alerts = messages(late, "/rotor_monitor/alerts")
     assert alerts and alerts[-1]["code"] == "STALE_INPUT" and alerts[-1]["active"]
-    same(alerts, earlier[-len(alerts):], "late alerts")
+    same(alerts, earlier[-len(alerts):], "late alerts", exact=True)  # the same messages, received twice
     campbell = messages(late, "/rotor_monitor/campbell")
     assert len(campbell) == 1
     engine = MonitorEngine(engine_config)
     got = [c["speed_rad_s"] for c in campbell[0]["critical_speeds"]]
-    assert got == [float(c.speed_rad_s) for c in engine.campbell.critical_speeds]
+    same(got, [float(c.speed_rad_s) for c in engine.campbell.critical_speeds], "critical speeds")
     assert campbell[0]["speeds_rad_s"] == [float(s) for s in engine.campbell.speeds_rad_s]
     assert campbell[0]["rotor_name"] == engine_config.rotor.name
 
@@ -436,6 +444,10 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path, executor):
                 if channel.topic == "/p2/speed":
                     speeds.append(struct.unpack_from("<d", message.data, 4)[0])
     assert len(list(Path(tmp_path).glob("*/metadata.yaml"))) == 2
+    from test.rosbag2_qos import bag_qos_problems
+
+    for bag in Path(tmp_path).glob("*/"):  # offered QoS as rosbag2 reads version 9, in both places
+        assert bag_qos_problems(bag) == [], bag
     ends = (speeds[:2], speeds[-2:])
     assert counts.get("/p2/speed") == 51 and counts.get("/p2/rotor_monitor/state") == 51, (counts, ends, proc.tail())
     assert speeds == pytest.approx([100.0 + 10.0 * k / 50 for k in range(51)], rel=1e-12)
@@ -473,3 +485,62 @@ def test_sigint_stops_both_nodes_cleanly(node_a, node_b):
     for proc in (node_a, node_b):
         assert proc.stop(signal.SIGINT, 30) == 0, proc.tail()
         assert "Traceback" not in proc.stderr, proc.tail()
+
+
+# --------------------------------------------------------------------------- replayed diagnostics
+
+
+def _node_a_bag(ns) -> Path:
+    from rotor_monitor.recording.bagmeta import read_metadata
+    from rotor_monitor.recording.session import NODE_KEY
+
+    bags = [b for b in (ns.workdir / "bags").iterdir() if (read_metadata(b) or {}).get("custom_data", {}).get(
+        NODE_KEY) == "/rotor_monitor"]  # fmt: skip
+    assert len(bags) == 1, bags
+    return bags[0]
+
+
+def _bag_statuses(bag: Path) -> dict[str, list]:
+    from rotor_monitor.recording.replay import DIAGNOSTICS, decoded_topic
+
+    out: dict[str, list] = {}
+    for array in decoded_topic(bag, DIAGNOSTICS):
+        for s in array.status:
+            out.setdefault(s.name, []).append(s)
+    return out
+
+
+def test_a_replay_writes_and_publishes_the_node_s_diagnostics(ns, node_a, tmp_path):
+    """After the nodes stopped: node A's recorded session (a run-up with its alerts, a silence, NaN /
+    infinite / out-of-range samples, silences) replayed. The output bag carries the statuses the node
+    published, with the same names, hardware_id and keys, the same sequence of levels of every
+    concern, the bad samples and the STALE spells; ``replay --publish`` publishes them on /diagnostics."""
+    from rotor_monitor.recording.replay import replay
+
+    assert not node_a.alive()
+    bag = _node_a_bag(ns)
+    out = tmp_path / "replayed"
+    replay(bag, output=out, progress=False)
+    live, replayed = _bag_statuses(bag), _bag_statuses(out)
+    assert set(live) == set(replayed) == {PROX, "rotor_monitor: stability", INPUT, "rotor_monitor: recording"}
+    for name in live:
+        assert {s.hardware_id for s in live[name]} == {s.hardware_id for s in replayed[name]}, name
+        keys = {kv.key for s in live[name] for kv in s.values}
+        assert keys == {kv.key for s in replayed[name] for kv in s.values}, name
+        if name != "rotor_monitor: recording":  # the node's recording, then the replay's output
+            levels = (dedup([s.level for s in live[name]]), dedup([s.level for s in replayed[name]]))
+            assert levels[0] == levels[1], (name, levels)
+    input_levels = dedup([s.level for s in replayed[INPUT]])
+    assert 3 in input_levels and 1 in input_levels, input_levels  # STALE spells, bad samples
+    bad = [s for s in replayed[INPUT] if "bad speed samples" in s.message]
+    assert bad and "nan" in bad[0].message, [s.message for s in replayed[INPUT]]
+    # replay --publish: the same statuses on /diagnostics, for a dashboard.
+    # (No node runs now: the probe is ready before any publisher, and the player waits for it.)
+    probe = ns.probe(DIAG, SPEED_STATE, name="probe_replay_diag", extra=("--no-wait",))
+    player = ns.rotor_monitor("replay", str(bag), "--publish", "--rate", "20", "--no-output",
+                              "--wait-subscribers", "1", name="replay_publish")  # fmt: skip
+    assert player.wait(120) == 0, player.tail()
+    probe.wait_for(r'"name": "rotor_monitor: speed input", "message": "bad speed samples', 20, stream="stdout")
+    probe.stop()
+    published = statuses(messages(probe, "/diagnostics"), PROX)
+    assert dedup([s["level"] for s in published]) == dedup([int(s.level) for s in replayed[PROX]])
