@@ -88,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from rotor_monitor.ros.node import RotorMonitorNode
+    from rotor_monitor.ros.participant_id import own_participant_id
     from rotor_monitor.ros.spin import end_between_samples
 
     # rclpy's default signal handlers turn SIGINT and SIGTERM into a context shutdown: spin returns,
@@ -96,8 +97,11 @@ def run(args: argparse.Namespace) -> int:
     rclpy.init(args=["rotor-monitor", *args.ros_args])
     nodes: list[RotorMonitorNode] = []
     try:
-        for namespace in pumps or [None]:
-            nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
+        # The first node creates the process's DDS participant: with ports no SIGKILLed predecessor had.
+        with own_participant_id() as participant:
+            for namespace in pumps or [None]:
+                nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
+        nodes[0].get_logger().info(f"DDS participant ID {participant.text()}")
         executor = make_executor(args.executor)
         for node in nodes:
             executor.add_node(node)

@@ -40,7 +40,6 @@ from rotor_monitor.ros.params import (
     load_rotor_config,
     settings_from_values,
 )
-from rotor_monitor.ros.shm_ports import avoid_stale_ports
 from rotor_monitor.ros.speed_input import FLOAT64, DecodeError, SpeedDecoder, SpeedSample
 from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
@@ -77,22 +76,14 @@ class RotorMonitorNode(Node):
         cli_args: Sequence[str] | None = None,
         lookahead: bool = True,
     ) -> None:
-        # The first node of a context creates its DDS participant: keep it off shared-memory ports that
-        # a live publisher still holds for a reader that died (a SIGKILLed predecessor of this node).
-        with avoid_stale_ports() as avoided:
-            super().__init__(
-                node_name,
-                namespace=namespace,
-                context=context,
-                cli_args=list(cli_args) if cli_args is not None else None,
-                allow_undeclared_parameters=False,
-                automatically_declare_parameters_from_overrides=False,
-            )
-        if avoided.names:
-            self.get_logger().info(
-                "kept the DDS participant off shared-memory ports a live peer still holds for a dead reader: "
-                + ", ".join(avoided.names)
-            )
+        super().__init__(
+            node_name,
+            namespace=namespace,
+            context=context,
+            cli_args=list(cli_args) if cli_args is not None else None,
+            allow_undeclared_parameters=False,
+            automatically_declare_parameters_from_overrides=False,
+        )
         self._recorder: Any = None
         self._subscription: Any = None
         self._closed = False
@@ -184,9 +175,9 @@ class RotorMonitorNode(Node):
         """Recreate the speed subscription when a publisher is matched but nothing arrives.
 
         A reader can be matched while the writer sends nowhere useful (a writer that has not matched
-        this reader yet, lost discovery); a new reader makes the writer match it anew. (The stale
-        shared-memory ports of a SIGKILLed predecessor are kept away at start-up by avoid_stale_ports:
-        a new subscription would listen on the same port.) Only while no sample has come since
+        this reader yet, lost discovery); a new reader makes the writer match it anew. (The ports of a
+        SIGKILLed predecessor are kept away at start-up by ``rotor-monitor run`` (participant_id.py): a new subscription
+        would listen on the same port.) Only while no sample has come since
         (re)subscribing; the wait doubles each time (a publisher that is merely silent costs a
         resubscription now and then). Counted as ``subscription_recreated`` on the speed-input status.
         Wall clock here only: the engine's states and alerts come from the samples alone.

@@ -1,10 +1,11 @@
 """A restarted node is never blind (issue 13, item 6): real processes, real DDS, one RosNamespace.
 
-Fast DDS's shared-memory transport gives a reader restarted after SIGKILL its predecessor's port
-numbers; a publisher that was sending to the dead reader keeps writing into the removed segment
-until its port watchdog notices (rotor_monitor/ros/shm_ports.py says how this was found). The node
-keeps its participant off such ports (``avoid_stale_ports``) and, as a safety net, recreates its
-speed subscription when a publisher is matched but nothing arrives (``_watch_speed_input``).
+Fast DDS gives a reader restarted after SIGKILL its predecessor's port numbers, which a publisher
+goes on sending to for the dead reader's lease, racing the new reader for the port's shared-memory
+segment (rotor_monitor/ros/participant_id.py says how this was found). ``rotor-monitor run`` gives
+its participant an ID (and so ports) of its own, the free one its host's nodes used least recently,
+and, as a safety net, the node recreates its speed subscription when a publisher is matched but
+nothing arrives (``_watch_speed_input``).
 
 Restarts are cheap: test/reliability/nodefork.py forks each node from a process that imported rclpy
 and the node once, the rotor config has few Campbell points, the lookahead is off, and every node is
@@ -14,6 +15,7 @@ speed sample came; that is the figure here.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -32,15 +34,14 @@ pytestmark = [pytest.mark.live, pytest.mark.timeout(300)]
 RESTARTS = int(os.environ.get("ROTOR_MONITOR_RESTART_TRIALS", "40"))
 STRICT = os.environ.get("ROTOR_MONITOR_STRICT_LOAD") == "1"
 STRICT_MAX_S = 2.0  # the issue's bound: first sample within 2 s of "monitoring ... on", every restart
-# Default suite (a slow shared host, maybe a CPU hog): bounds the old blindness cannot meet. Without
-# the port guard (ROTOR_MONITOR_SHM_PORT_GUARD=off) this test measured median 1.09 s, max 3.0 s, and
-# a restart is now and then blind for 10 s or for good; with it, median 0.003-0.009 s, max 2.2-3.7 s
-# on a shared host (with and without a CPU hog). That tail is discovery: at those restarts the
-# publisher had not opened the node's fresh ports yet, and clean (SIGINT) restarts show it too.
+# Default suite (a slow shared host, maybe a CPU hog): bounds the old blindness cannot meet. With
+# ROTOR_MONITOR_PARTICIPANT_ID=auto (Fast DDS picks the ports, as before) restarts went blind for
+# good from the 17th on this host; the figures with the fix are in the README.
 DEFAULT_MEDIAN_S = 0.5
 DEFAULT_MAX_S = 8.0
 GIVE_UP_S = 30.0  # a restart with no sample this long is blind (counted as GIVE_UP_S)
 FIRST = re.compile(r"first speed sample ([0-9.]+) s after monitoring started")
+PARTICIPANT = re.compile(r"DDS participant ID (\d+) ")
 RESULTS: dict[str, object] = {}  # for bench/bench_reliability.py
 
 
@@ -131,13 +132,14 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
         args = ["run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/restart", "-p", f"rotor_config:={config}",
                 "-p", "recording.enabled:=false"]  # fmt: skip
         firsts: list[float] = []
-        guarded = 0
+        ids: list[int | None] = []
         resubscribed = 0
         for i in range(RESTARTS):
             pid, err = server.start(args, f"node{i:02d}")
             first = _wait_first_sample(pid, err, GIVE_UP_S)
             text = err.read_text(errors="replace")
-            guarded += "kept the DDS participant off" in text
+            chosen = PARTICIPANT.search(text)
+            ids.append(int(chosen.group(1)) if chosen else None)
             resubscribed += "subscription recreated" in text
             firsts.append(GIVE_UP_S if first is None else first)
             time.sleep(rng.uniform(0.05, 0.5))  # a random moment of its life
@@ -150,18 +152,22 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
         ns.close()
     median, worst = statistics.median(firsts), max(firsts)
     slow = sorted(f for f in firsts if f > 0.1)
+    reused = min((j - i for i in range(len(ids)) for j in range(i + 1, len(ids)) if ids[i] == ids[j]), default=None)
     RESULTS.update(restarts=len(firsts), first_sample_median_s=median, first_sample_max_s=worst,
-                   guarded=guarded, resubscribed=resubscribed)  # fmt: skip
+                   participant_ids=len(set(ids)), resubscribed=resubscribed)  # fmt: skip
     print(f"\n{len(firsts)} restarts beside a 1 kHz publisher: first sample after 'monitoring ... on' "
           f"median {median:.3f} s, max {worst:.3f} s; over 0.1 s: {[round(s, 3) for s in slow]}; "
-          f"port guard acted in {guarded}, subscription recreated in {resubscribed}")  # fmt: skip
+          f"participant IDs {ids} (an ID again after {reused} restarts at the soonest); "
+          f"subscription recreated in {resubscribed}")  # fmt: skip
     assert all(f < GIVE_UP_S for f in firsts), f"blind restarts: {[i for i, f in enumerate(firsts) if f >= GIVE_UP_S]}"
     if STRICT:
         assert worst <= STRICT_MAX_S, f"first sample after {worst:.3f} s (> {STRICT_MAX_S} s)"
     else:
         assert median <= DEFAULT_MEDIAN_S, f"median first sample after {median:.3f} s"
         assert worst <= DEFAULT_MAX_S, f"first sample after {worst:.3f} s (> {DEFAULT_MAX_S} s)"
-    assert guarded >= RESTARTS // 2, "the restarts were beside the dead predecessor's ports (the case under test)"
+    # Every restart had an ID of its own, none its predecessor's (Fast DDS would give each the same).
+    assert None not in ids, ids
+    assert all(a != b for a, b in itertools.pairwise(ids)), ids
 
 
 def _speed_statuses(probe_out: dict) -> list[dict]:
