@@ -8,6 +8,7 @@ recorder gets the CDR exactly as received and Float64 is decoded without a deser
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import time
 from collections import deque
 from collections.abc import Sequence
@@ -24,9 +25,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from rotor_monitor import __version__
-from rotor_monitor.engine.diagnostics import SessionDiagnostics
+from rotor_monitor.engine.diagnostics import STATUS_TITLES, SessionDiagnostics
 from rotor_monitor.engine.engine import MonitorEngine
-from rotor_monitor.engine.state import Alert, Level, MonitorState
+from rotor_monitor.engine.state import Alert, Concern, Level, MonitorState
 from rotor_monitor.errors import ConfigError, RotorMonitorError
 from rotor_monitor.ros import convert, qos
 from rotor_monitor.ros.params import (
@@ -44,6 +45,13 @@ from rotor_monitor.ros.state_cdr import alert_cdr, rotor_state_cdr
 
 NODE_NAME = "rotor_monitor"
 STALE_CHECK_PERIOD_S = 0.1
+# A speed publisher matched this long with no sample since (re)subscribing: recreate the subscription
+# (doubling the wait each time up to RESUBSCRIBE_MAX_S). Long enough that a publisher which starts
+# sending a moment after it matched (simulate --wait-subscribers, a first write held by Fast DDS) is
+# not cut off by a recreation, whose new reader would miss what is sent before it is matched. Wall
+# clock, in the ROS plumbing only: the engine never sees it. See _watch_speed_input.
+RESUBSCRIBE_AFTER_S = 5.0
+RESUBSCRIBE_MAX_S = 30.0
 DRAIN_LIMIT = 50  # queued speed samples handled per callback before timers get their turn
 
 
@@ -121,6 +129,13 @@ class RotorMonitorNode(Node):
             max_lag_s=settings.max_processing_lag_s,
         )
         self._counters = self._diagnostics.counters
+        # Speed subscription watch (wall clock, plumbing only): see _watch_speed_input.
+        self._resubscribed = 0
+        self._received_at_subscribe = 0
+        self._matched_since_ns: int | None = None
+        self._resubscribe_after_s = RESUBSCRIBE_AFTER_S
+        self._resubscribe_note = ""
+        self._monitoring_mono_ns = 0
 
         if settings.recording.enabled:
             self._recorder = self._start_recorder(settings)
@@ -129,16 +144,14 @@ class RotorMonitorNode(Node):
         self._alert_pub = self.create_publisher(AlertMsg, "~/alerts", qos.ALERTS)
         self._campbell_pub = self.create_publisher(CampbellDiagram, "~/campbell", qos.CAMPBELL)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
-        speed_cls = Float64 if settings.speed_type == FLOAT64 else JointState
-        self._subscription = self.create_subscription(
-            speed_cls, settings.speed_topic, self._on_speed, qos.SPEED_INPUT, raw=True
-        )
+        self._subscription = self._subscribe_speed()
         self.speed_topic = self._subscription.topic_name
         if self._recorder is not None:
             self._register_recorded_topics()
 
         self._diag_timer = self.create_timer(settings.diagnostics_period_s, self.publish_diagnostics)
         self._stale_timer = self.create_timer(STALE_CHECK_PERIOD_S, self._check_stale)
+        self._watch_timer = self.create_timer(0.25, self._watch_speed_input)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.publish_campbell()
@@ -152,6 +165,66 @@ class RotorMonitorNode(Node):
             f"monitoring {settings.config.rotor.name} on {self.speed_topic} ({settings.speed_type}, "
             f"{settings.speed_unit}); watched critical speeds: {crit or 'none in range'}"
         )
+        self._monitoring_mono_ns = time.monotonic_ns()
+
+    def _subscribe_speed(self) -> Any:
+        speed_cls = Float64 if self.settings.speed_type == FLOAT64 else JointState
+        return self.create_subscription(speed_cls, self.settings.speed_topic, self._on_speed, qos.SPEED_INPUT, raw=True)
+
+    def _watch_speed_input(self) -> None:
+        """Recreate the speed subscription when a publisher is matched but nothing arrives.
+
+        A reader can be matched while the writer sends nowhere useful (a writer that has not matched
+        this reader yet, lost discovery); a new reader makes the writer match it anew. (The ports of a
+        SIGKILLed predecessor are kept away at start-up by ``rotor-monitor run`` (participant_id.py): a new subscription
+        would listen on the same port.) Only while no sample has come since
+        (re)subscribing; the wait doubles each time (a publisher that is merely silent costs a
+        resubscription now and then). Counted as ``subscription_recreated`` on the speed-input status.
+        Wall clock here only: the engine's states and alerts come from the samples alone.
+        """
+        if self._closed:
+            return
+        sub = self._subscription
+        if sub is None:  # a recreation failed half-way: try again
+            with contextlib.suppress(Exception):
+                self._subscription = self._subscribe_speed()
+            return
+        if self._counters.received > self._received_at_subscribe:
+            self._matched_since_ns = None
+            self._resubscribe_after_s = RESUBSCRIBE_AFTER_S
+            self._resubscribe_note = ""
+            return
+        try:
+            matched = sub.get_publisher_count() > 0
+        except Exception:  # destroyed meanwhile (shutdown)
+            return
+        now = time.monotonic_ns()
+        if not matched:
+            self._matched_since_ns = None
+            return
+        if self._matched_since_ns is None:
+            self._matched_since_ns = now
+            return
+        silent_s = (now - self._matched_since_ns) / 1e9
+        if silent_s < self._resubscribe_after_s:
+            return
+        try:
+            self.destroy_subscription(sub)
+            self._subscription = None
+            self._subscription = self._subscribe_speed()
+        except Exception as exc:
+            self.get_logger().error(f"recreating the speed subscription failed: {exc!r}", throttle_duration_sec=5.0)
+            return
+        self._resubscribed += 1
+        self._received_at_subscribe = self._counters.received
+        self._matched_since_ns = None
+        self._resubscribe_note = (
+            f"speed publisher matched but no sample for {silent_s:.1f} s: "
+            f"subscription recreated ({self._resubscribed} in all)"
+        )
+        self.get_logger().warning(self._resubscribe_note)
+        self._resubscribe_after_s = min(self._resubscribe_after_s * 2.0, RESUBSCRIBE_MAX_S)
+        self.publish_diagnostics()
 
     def _start_lookahead(self, engine: Any) -> None:
         if not self._lookahead or not hasattr(engine, "start_lookahead"):
@@ -365,6 +438,9 @@ class RotorMonitorNode(Node):
         """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
         counters = self._counters
         counters.received += 1
+        if counters.received == 1 and self._monitoring_mono_ns:
+            after_s = (time.monotonic_ns() - self._monitoring_mono_ns) / 1e9
+            self.get_logger().info(f"first speed sample {after_s:.3f} s after monitoring started")
         counters.sequence(info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0)
         try:
             if sample is None:
@@ -500,6 +576,7 @@ class RotorMonitorNode(Node):
         extra: dict[str, object] = {
             "lookahead_worker": ("running" if ahead.get("alive") else "stopped") if ahead else "off",
             "samples_solved_ahead": ahead.get("hits", 0),
+            "subscription_recreated": self._resubscribed,
         }
         if ahead and not ahead.get("alive") and not self._lookahead_stopped_logged:
             self._lookahead_stopped_logged = True
@@ -511,6 +588,14 @@ class RotorMonitorNode(Node):
             recording=self._recorder.status if self._recorder is not None else None,
             extra_input_values=extra,
         )
+        if self._resubscribe_note:  # said on the speed-input status until a sample comes
+            name = self._diagnostics.prefix + STATUS_TITLES[Concern.SPEED_INPUT]
+            statuses = [
+                dataclasses.replace(s, message=self._resubscribe_note if s.message == "OK" else
+                                    f"{s.message}; {self._resubscribe_note}")
+                if s.name == name else s
+                for s in statuses
+            ]  # fmt: skip
         return convert.diagnostic_array(statuses, self.get_clock().now().nanoseconds)
 
     def publish_diagnostics(self) -> None:
