@@ -55,6 +55,16 @@ def test_profile_copy_sets_the_id_and_keeps_the_rest():
     )
 
 
+def test_the_shipped_profile_announces_every_second():
+    """A restarted node that missed a running publisher's direct reply learns of it at the publisher's
+    next announcement: 1 s in the shipped profile (Fast DDS: 3 s); the lease is Fast DDS's (20 s)."""
+    disc = ET.parse(loopback_profile_path()).getroot().find(f".//{NS}builtin/{NS}discovery_config")
+    period = disc.find(f"{NS}leaseAnnouncement")
+    seconds = float(period.findtext(f"{NS}sec", "0")) + float(period.findtext(f"{NS}nanosec", "0")) / 1e9
+    assert seconds == 1.0
+    assert disc.find(f"{NS}leaseDuration") is None
+
+
 def test_profile_copy_of_no_profile_and_of_a_dds_root(tmp_path):
     root = ET.fromstring(pid.profile_with_id(None, 3))
     assert root.find(f"{NS}participant/{NS}rtps/{NS}participantID").text == "3"

@@ -38,8 +38,9 @@ from collections.abc import Iterator, MutableMapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from rotor_monitor.ros.dds_env import PROFILE_VARIABLE
+
 SHM_DIR = Path("/dev/shm")
-PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 ENV = "ROTOR_MONITOR_PARTICIPANT_ID"
 #: The host's record of when each participant ID was last given to a node (wall clock: it outlives
 #: processes), in the shared-memory folder.
