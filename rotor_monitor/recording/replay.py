@@ -318,8 +318,9 @@ def _hardware_id(custom: dict, config: Config) -> str:
     return value if isinstance(value, str) and value else config.rotor.name
 
 
-#: The replay solves every sample itself: its speed-input status says so, as the node's does.
-_NO_LOOKAHEAD = {"lookahead_worker": "off", "samples_solved_ahead": 0}
+#: The node's own plumbing figures on the speed-input status, as a replay has them: it solves every
+#: sample itself (no lookahead worker) and has no subscription to recreate.
+_NO_LOOKAHEAD = {"lookahead_worker": "off", "samples_solved_ahead": 0, "subscription_recreated": 0}
 
 
 def _session_diagnostics(
