@@ -24,6 +24,7 @@ import pytest
 from mcap.records import Message
 
 from rotor_monitor.cli import main as cli_main
+from rotor_monitor.numerics import Numerics, can_run_kernel
 from rotor_monitor.recording.reader import open_reader
 from rotor_monitor.recording.repair import _rewrite, bag_files, scan_file
 from rotor_monitor.recording.replay import (
@@ -31,10 +32,12 @@ from rotor_monitor.recording.replay import (
     FLOAT_ATOL,
     FLOAT_RTOL,
     ROTOR_STATE,
+    Promise,
     compare_messages,
     compare_with_recorded,
     decoded_topic,
     floats_agree,
+    numerics_of,
     relative_difference,
 )
 
@@ -107,6 +110,19 @@ def test_floats_agree_is_the_stated_tolerance() -> None:
     assert not floats_agree(math.inf, 1e308) and not floats_agree(-1e308, -math.inf)
     assert relative_difference(2.0, 1.0) == 0.5 and relative_difference(math.nan, math.nan) == 0.0
     assert relative_difference(math.nan, 1.0) == math.inf == relative_difference(math.inf, 1.0)
+
+
+def test_the_promise_is_the_bits_only_for_the_same_known_numerics() -> None:
+    here = Numerics("Haswell", "X86_V3", "2.4.6")
+    assert Promise(here, here).exact and Promise(here, Numerics("Haswell", "X86_V3", "2.4.6")).exact
+    for other in (dataclasses.replace(here, blas_kernel="Sandybridge"), dataclasses.replace(here, numpy_simd="X86_V4"),
+                  dataclasses.replace(here, numpy_version="2.4.7"), None):  # fmt: skip
+        assert not Promise(here, other).exact and not Promise(other, here).exact
+    unknown = dataclasses.replace(here, blas_kernel="unknown")
+    assert not Promise(unknown, unknown).exact
+    assert "floats within 1e-06 relative" in Promise(None, here).text()
+    assert "every float bit-equal" in Promise(here, here).text()
+    assert Numerics.from_custom_data(here.custom_data()) == here and Numerics.from_custom_data({}) is None
 
 
 @pytest.fixture(scope="module")
@@ -218,17 +234,23 @@ def default_run(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
 
 
 def test_readme_verify_of_the_sample_bag_passes(default_run) -> None:
-    """The README's command, as a user runs it: exit 0, the promise and a verdict per message type."""
+    """The README's command, as a user runs it: exit 0, the promise and a verdict per message type. The
+    sample was recorded with the Haswell kernel: where this CPU runs it (any x86-64 with AVX2), the replay
+    runs with it and the promise is bit-equality; elsewhere, the stated tolerance."""
     proc, _ = default_run
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "verify: discrete fields identical, floats within 1e-06 relative" in proc.stdout
     found = verdicts(proc.stdout)
     assert set(found) == {ROTOR_STATE, ALERT}, proc.stdout
     assert found[ROTOR_STATE][:2] == (701, 701) and found[ALERT][0] == found[ALERT][1] > 0
-    for _, _, verdict in found.values():
-        assert verdict in ("identical", "equal within tolerance")
-    if "equal within tolerance" in proc.stdout:  # recorded with another kernel: it says how far apart
-        assert "largest difference: message " in proc.stdout
+    recorded = numerics_of(SAMPLE)
+    assert recorded is not None and recorded.blas_kernel == "Haswell", recorded
+    if core_for(None) == "Haswell" or can_run_kernel("Haswell"):
+        assert "verify: recorded and replayed with OpenBLAS Haswell kernel" in proc.stdout, proc.stdout
+        assert "every float bit-equal (same numerics)" in proc.stdout
+        assert {v for _, _, v in found.values()} == {"identical"}, proc.stdout
+    else:  # a CPU without AVX2
+        assert "verify: discrete fields identical, floats within 1e-06 relative" in proc.stdout
+        assert {v for _, _, v in found.values()} <= {"identical", "equal within tolerance"}
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
@@ -304,3 +326,99 @@ def test_verify_fails_on_a_bag_with_altered_states_and_names_the_fields(tmp_path
     outside = next(line for line in lines if "first outside tolerance:" in line)
     assert f"message 400 {speed[1]}: {changes[speed](original[speed])!r} recorded, " in outside
     assert "floats: " in captured.out and ", 1 outside tolerance" in captured.out
+
+
+# --------------------------------------------------------------------------- same numerics, same bits
+
+
+def _other_kernel() -> str | None:
+    """A kernel this CPU runs that is not the one OpenBLAS picks here (None: there is none)."""
+    default = core_for(None)
+    return next((k for k in KERNELS if core_for(k) not in (None, default)), None)
+
+
+def test_a_replay_runs_with_the_recording_s_kernel_and_gives_its_bits(default_run, tmp_path) -> None:
+    """A bag recorded with another OpenBLAS kernel (a replay forced to it: a session bag like the
+    node's) is replayed, by the plain command, with that kernel: bit-equal, and it says so; with
+    --native-kernel, this CPU's kernel: other bits, within the tolerance."""
+    kernel = _other_kernel()
+    if kernel is None:
+        pytest.skip("this CPU runs a single OpenBLAS kernel")
+    forced = tmp_path / "forced"
+    proc = run_verify(forced, kernel)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert numerics_of(forced).blas_kernel == core_for(kernel)
+    again = tmp_path / "again"
+    proc = subprocess.run([EXE, "replay", str(forced), "-o", str(again), "--verify", "--quiet"], env=_env(None),
+                          capture_output=True, text=True, timeout=300, cwd=REPO, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"running with the recording's OpenBLAS {core_for(kernel)} kernel" in proc.stderr, proc.stderr
+    assert f"verify: recorded and replayed with OpenBLAS {core_for(kernel)} kernel" in proc.stdout, proc.stdout
+    assert {v for _, _, v in verdicts(proc.stdout).values()} == {"identical"}, proc.stdout
+    native = tmp_path / "native"
+    args = [EXE, "replay", str(forced), "-o", str(native), "--verify", "--quiet", "--native-kernel"]
+    proc = subprocess.run(args, env=_env(None), capture_output=True, text=True, timeout=300, cwd=REPO, check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "running with the recording's" not in proc.stderr
+    assert "floats within 1e-06 relative" in proc.stdout
+    states = compare_with_recorded(forced, native)[ROTOR_STATE]
+    assert not states.exact and states.ok and states.floats_differing > 0, states.text()
+
+
+def test_same_numerics_promise_bit_equality_and_a_last_bit_fails(tmp_path, capsys) -> None:
+    """Under the recording's numerics one float one unit in the last place off is a difference (the
+    tolerance would let it pass): --verify exits 1 and names it."""
+    path = (200, "critical_above.speed_rad_s")
+    bad = tmp_path / "one_ulp"
+    original = tampered_bag(SAMPLE, bad, {path: lambda v: math.nextafter(v, math.inf)})
+    assert cli_main(["replay", str(bad), "-o", str(tmp_path / "out"), "--verify", "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert "every float bit-equal (same numerics)" in out, out
+    assert verdicts(out)[ROTOR_STATE][2] == "DIFFERENT", out
+    assert "floats: 1 of 48573 not bit-equal, 0 outside tolerance" in out, out
+    assert f"largest difference: message 200 {path[1]}: " in out and repr(original[path]) in out, out
+
+
+CHURN = r"""
+import random, sys
+import numpy as np
+seed = int(sys.argv[1])
+rng = random.Random(seed)
+kept = []
+for _ in range(rng.randrange(50, 400)):  # a heap history of its own: arrays and buffers of random sizes
+    a = np.empty(rng.randrange(1, 20000), dtype=rng.choice([np.float64, np.uint8, np.complex128]))
+    if rng.random() < 0.5:
+        kept.append(a)
+    kept.append(bytearray(rng.randrange(1, 5000)))
+offset = np.zeros(rng.randrange(1, 64), dtype=np.uint8)  # and a shifted allocator state
+from rotor_monitor.cli import main
+sys.exit(main(["replay", sys.argv[2], "-o", sys.argv[3], "--verify", "--quiet"]))
+"""
+
+
+def test_twenty_fresh_processes_give_the_recorded_bits(tmp_path) -> None:
+    """A session recorded here (a run-up through the first critical, 151 samples, in this process)
+    replayed in 20 fresh processes, each after a different allocation history (so every array LAPACK
+    gets sits elsewhere): every one bit-equal to the recording, the promise for the same numerics."""
+    from rotor_monitor.recording.synthetic import record_synthetic_session
+
+    session = record_synthetic_session(tmp_path, config_path=REPO / "config" / "pump_rotor.yaml",
+                                       profile=((0.0, 140.0), (1.5, 170.0)), name="runup")  # fmt: skip
+    procs = []
+    results = []
+    for seed in range(20):
+        args = [sys.executable, "-c", CHURN, str(seed), str(session), str(tmp_path / f"p{seed}")]
+        procs.append(subprocess.Popen(args, env=_env(None), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                      cwd=REPO))  # fmt: skip
+        if len(procs) == 2 or seed == 19:  # two at a time: the two cores
+            for proc in procs:
+                out, err = proc.communicate(timeout=300)
+                results.append((proc.returncode, out, err))
+            procs = []
+    assert len(results) == 20
+    for code, out, err in results:
+        assert code == 0, out + err
+        assert "every float bit-equal (same numerics)" in out, out
+        found = verdicts(out)
+        assert found[ROTOR_STATE] == (151, 151, "identical") and found[ALERT][2] == "identical", out
+        assert found[ALERT][0] > 0, out

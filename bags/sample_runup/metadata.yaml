@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 15001323375
+    nanoseconds: 15005849141
   starting_time:
-    nanoseconds_since_epoch: 1797579957874124463
+    nanoseconds_since_epoch: 1797592566527860768
   message_count: 1432
   topics_with_message_count:
   - topic_metadata:
@@ -124,18 +124,23 @@ rosbag2_bagfile_information:
   files:
   - path: sample_runup_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797579957874124463
+      nanoseconds_since_epoch: 1797592566527860768
     duration:
-      nanoseconds: 15001323375
+      nanoseconds: 15005849141
     message_count: 1432
   custom_data:
     rotor_monitor.software_version: 0.1.0
     rotor_monitor.config_sha256: 3cb6df5e0b0978adbedefaf876a2f837f02077d0239b765d0419aae2db660c4a
-    rotor_monitor.session: rotor_monitor_2026_12_18-07_45_57
+    rotor_monitor.session: rotor_monitor_2026_12_18-11_16_06
+    rotor_monitor.blas_kernel: Haswell
+    rotor_monitor.numpy_simd: X86_V3
+    rotor_monitor.numpy_version: 2.4.6
     rotor_monitor.node: /rotor_monitor
     rotor_monitor.speed_topic: /speed
     rotor_monitor.speed_type: std_msgs/msg/Float64
     rotor_monitor.speed_unit: rad/s
     rotor_monitor.joint_name: ''
     rotor_monitor.frame_id: ''
+    rotor_monitor.hardware_id: paper_pump_rotor_double_porous
+    rotor_monitor.diagnostics_period_s: '1.0'
   ros_distro: jazzy

@@ -54,6 +54,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(args_list)
     args.ros_args = ros_args
+    args.argv = [*args_list, *ros_args]  # as given (replay re-runs itself with them under another kernel)
+    args.from_command_line = argv is None  # a process of its own, not a call from Python
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -25,7 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="replay a bag's speed samples through the monitor (same or another config)",
         description="Read the speed samples of a rosbag2 bag (MCAP or sqlite3) and run them through the monitor "
         "engine. With the recorded config it reproduces the recorded states and alerts (--verify checks: discrete "
-        "fields identical, floats within a stated tolerance); with --config "
+        "fields identical, floats bit-equal under the recording's OpenBLAS kernel, which the replay uses when this "
+        "CPU runs it, else within a stated tolerance); with --config "
         "OTHER.yaml it says what the monitor would have said. Writes a new bag (-o, default BAG_replay) and "
         "prints a summary: alerts, time in each level, nearest approach to each critical speed.",
     )
@@ -47,16 +49,56 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--verify",
         action="store_true",
-        help="compare with the recorded states and alerts: discrete fields identical, floats within a stated "
-        "tolerance (printed)",
+        help="compare with the recorded states and alerts: discrete fields identical, floats bit-equal when "
+        "replayed with the recording's numerics (OpenBLAS kernel, numpy SIMD), else within a stated tolerance "
+        "(printed)",
+    )
+    parser.add_argument(
+        "--native-kernel",
+        action="store_true",
+        help="replay with the OpenBLAS kernel this CPU picks, not the recording's (--verify: within the tolerance)",
     )
     parser.add_argument("--progress", action="store_true", default=None, help="progress bar even when not a tty")
     parser.add_argument("--quiet", action="store_true", help="print no summary")
     parser.set_defaults(func=run)
 
 
+#: The re-run of the command under the recording's kernel: argv given, so it runs once, in-process.
+_RERUN = "import sys; from rotor_monitor.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def _under_the_recorded_kernel(args: argparse.Namespace) -> None:
+    """Re-run this command (same arguments) with OPENBLAS_CORETYPE set to the recording's OpenBLAS
+    kernel, if it differs from this process's and this CPU runs it: a replay with the recording's
+    numerics gives the recorded bits. Only for a process of its own (the ``rotor-monitor`` command),
+    when OPENBLAS_CORETYPE is not set already and --native-kernel is not given."""
+    from rotor_monitor import numerics
+    from rotor_monitor.recording.replay import numerics_of
+
+    if not getattr(args, "from_command_line", False) or args.native_kernel or numerics.CORETYPE_ENV in os.environ:
+        return
+    if not args.bag.is_dir():
+        return  # replay() says what is wrong with it
+    recorded = numerics_of(args.bag)
+    here = numerics.current()
+    if recorded is None or recorded.blas_kernel in (numerics.UNKNOWN, here.blas_kernel):
+        return
+    kernel = recorded.blas_kernel
+    if not numerics.can_run_kernel(kernel):
+        print(f"rotor-monitor replay: this CPU cannot run the recording's OpenBLAS {kernel} kernel: replaying with "
+              f"{here.blas_kernel}", file=sys.stderr)  # fmt: skip
+        return
+    print(f"rotor-monitor replay: running with the recording's OpenBLAS {kernel} kernel ({numerics.CORETYPE_ENV}="
+          f"{kernel}; --native-kernel keeps this CPU's {here.blas_kernel})", file=sys.stderr, flush=True)  # fmt: skip
+    sys.stdout.flush()
+    env = {**os.environ, numerics.CORETYPE_ENV: kernel}
+    os.execve(sys.executable, [sys.executable, "-c", _RERUN, *args.argv], env)  # noqa: S606 - this program, re-run
+
+
 def run(args: argparse.Namespace) -> int:
-    from rotor_monitor.recording.replay import compare_with_recorded, default_output, promise_text, replay
+    from rotor_monitor.recording.replay import compare_with_recorded, default_output, replay, verify_promise
+
+    _under_the_recorded_kernel(args)
 
     output = None if args.no_output else (args.output or default_output(args.bag))
     rate = None if args.fast else args.rate
@@ -84,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
         if output is None:
             raise RotorMonitorError("--verify needs an output bag (drop --no-output)")
         comparisons = compare_with_recorded(args.bag, output)
-        print(f"verify: {promise_text()}")
+        for line in verify_promise(args.bag, output).text().splitlines():
+            print(f"verify: {line}")
         for comparison in comparisons.values():
             print(f"verify {comparison.text()}")
         if not all(c.ok for c in comparisons.values()):

@@ -3,9 +3,10 @@
 With the recorded config the replay reproduces the recorded RotorState and Alert messages (the
 engine is deterministic; samples are decoded as the node decodes them and stamped as the node
 stamped them: the JointState header, else the publisher's source timestamp, which the recorder
-keeps as the MCAP publish time): bit for bit with the same OpenBLAS kernel, and within the
-tolerance of :func:`compare_messages` (every discrete field identical) on any other, since OpenBLAS
-chooses its kernel for the CPU. With another config it answers "what would the monitor have said".
+keeps as the MCAP publish time): bit for bit with the same numerics (OpenBLAS kernel and numpy SIMD
+targets, recorded in every session bag: rotor_monitor.numerics), and within the tolerance of
+:func:`compare_messages` (every discrete field identical) with any other, since OpenBLAS chooses its
+kernel for the CPU. With another config it answers "what would the monitor have said".
 
 Works on any rosbag2 bag (MCAP or sqlite3) with a std_msgs/Float64 or sensor_msgs/JointState speed
 topic. A damaged bag gives a BagError saying what was readable; an existing output is never
@@ -28,6 +29,7 @@ from rotor_monitor import __version__
 from rotor_monitor.config import Config, load_config, parse_recorded_config_text
 from rotor_monitor.engine.diagnostics import SessionDiagnostics
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.numerics import Numerics
 from rotor_monitor.recording.bagmeta import normalize_qos_yaml, read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
@@ -724,9 +726,13 @@ def _run(
                     if publisher is not None:
                         publisher.publish("campbell", msg)
                 last = engine.last_stamp_ns
-                if last is not None and not engine.stale and (
-                    engine.stale_before(stamp, sample.speed_rad_s)
-                    or (declared is not None and last + timeout_ns in declared)
+                if (
+                    last is not None
+                    and not engine.stale
+                    and (
+                        engine.stale_before(stamp, sample.speed_rad_s)
+                        or (declared is not None and last + timeout_ns in declared)
+                    )
                 ):
                     emit_due(last + timeout_ns - 1)  # the reports before it
                     declare_stale(last + timeout_ns)
@@ -916,11 +922,14 @@ class TopicComparison:
     first_discrete: FieldDifference | None = None
     first_float_outside: FieldDifference | None = None
     largest: FieldDifference | None = None  # the float field with the largest relative difference
+    exact: bool = False  # the promise is bit-equality (recorded and replayed with the same numerics)
 
     @property
     def ok(self) -> bool:
-        """The promise holds: same count, every discrete field identical, every float within tolerance."""
-        return self.discrete_differences == 0 and self.floats_outside == 0
+        """The promise holds: same count, every discrete field identical, every float within tolerance
+        (bit-equal if ``exact``)."""
+        bits = not (self.exact and self.floats_differing)
+        return self.discrete_differences == 0 and self.floats_outside == 0 and bits
 
     @property
     def bit_identical(self) -> bool:
@@ -1063,9 +1072,11 @@ def compare_messages(
     *,
     rtol: float = FLOAT_RTOL,
     atol: float = FLOAT_ATOL,
+    exact: bool = False,
 ) -> TopicComparison:
-    """Decoded messages of one type, recorded against replayed in order, field by field (see FLOAT_RTOL)."""
-    result = TopicComparison(msgtype, len(recorded), len(replayed))
+    """Decoded messages of one type, recorded against replayed in order, field by field (see FLOAT_RTOL);
+    ``exact``: every float must be bit-equal too."""
+    result = TopicComparison(msgtype, len(recorded), len(replayed), exact=exact)
     comparer = _Comparer(result, rtol, atol)
     for index, (a, b) in enumerate(zip(recorded, replayed)):
         comparer.index = index
@@ -1086,16 +1097,61 @@ def decoded_topic(bag: Path, msgtype: str) -> list[object]:
         reader.close()
 
 
+def numerics_of(bag: Path) -> Numerics | None:
+    """The numerics a session bag was recorded with (its metadata), None if it does not say."""
+    return Numerics.from_custom_data(_custom_data(Path(bag), None))
+
+
+@dataclass(frozen=True)
+class Promise:
+    """What --verify holds a replay to: bit-equality when the recording and the replay ran with the
+    same numerics (OpenBLAS kernel, numpy SIMD targets and version: rotor_monitor.numerics), else
+    discrete fields identical and floats within the tolerance."""
+
+    recorded: Numerics | None
+    replayed: Numerics | None
+    rtol: float = FLOAT_RTOL
+    atol: float = FLOAT_ATOL
+
+    @property
+    def exact(self) -> bool:
+        return self.recorded is not None and self.recorded.known and self.recorded == self.replayed
+
+    def text(self) -> str:
+        """Two lines: the numerics of both sides, then the promise."""
+        rec = self.recorded.text() if self.recorded else "numerics the bag does not record (older or foreign)"
+        rep = self.replayed.text() if self.replayed else "numerics the output does not record"
+        if self.exact:
+            head = f"recorded and replayed with {rec}"
+            promise = "discrete fields identical, every float bit-equal (same numerics), NaN equal to NaN"
+        else:
+            head = f"recorded with {rec}; replayed with {rep}"
+            promise = promise_text(self.rtol, self.atol)
+        return f"{head}\n{promise}"
+
+
 def compare_with_recorded(
     recorded: Path, replayed: Path, *, rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL
 ) -> dict[str, TopicComparison]:
-    """RotorState and Alert of a replayed bag against the recorded bag's, under ``--verify``'s promise."""
+    """RotorState and Alert of a replayed bag against the recorded bag's, under ``--verify``'s promise
+    (bit-equal floats when both bags say they were computed with the same numerics)."""
+    exact = verify_promise(recorded, replayed, rtol=rtol, atol=atol).exact
     return {
         msgtype: compare_messages(
-            msgtype, decoded_topic(recorded, msgtype), decoded_topic(replayed, msgtype), rtol=rtol, atol=atol
+            msgtype,
+            decoded_topic(recorded, msgtype),
+            decoded_topic(replayed, msgtype),
+            rtol=rtol,
+            atol=atol,
+            exact=exact,
         )
         for msgtype in (ROTOR_STATE, ALERT)
     }
+
+
+def verify_promise(recorded: Path, replayed: Path, *, rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL) -> Promise:
+    """The promise a replay of ``recorded`` into ``replayed`` is held to."""
+    return Promise(numerics_of(recorded), numerics_of(replayed), rtol, atol)
 
 
 def promise_text(rtol: float = FLOAT_RTOL, atol: float = FLOAT_ATOL) -> str:

@@ -26,6 +26,7 @@ from typing import IO
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
+from rotor_monitor import numerics
 from rotor_monitor.recording.bagmeta import (
     FileInfo,
     TopicInfo,
@@ -154,6 +155,7 @@ class SessionRecorder:
             "rotor_monitor.software_version": software_version,
             "rotor_monitor.config_sha256": config_sha256(config_text) if config_text else "",
             "rotor_monitor.session": self.name,
+            **numerics.current().custom_data(),  # what decides the bits of the recorded floats
             **(custom_data or {}),
         }
 
