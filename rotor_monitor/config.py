@@ -613,20 +613,25 @@ def load_config(path: str | Path) -> Config:
     return parse_config_text(text, str(p))
 
 
-def default_config_path() -> Path:
-    """The packaged default rotor: config/pump_rotor.yaml (source tree or ament share folder)."""
+def shipped_config_file(name: str) -> Path:
+    """A file the package ships in config/: the source tree's, else the ament share folder's."""
     here = Path(__file__).resolve().parent
-    candidates = [here.parent / "config" / "pump_rotor.yaml"]
+    candidates = [here.parent / "config" / name]
     try:  # installed by colcon: share/rotor_monitor/config
         from ament_index_python.packages import get_package_share_directory
 
-        candidates.append(Path(get_package_share_directory("rotor_monitor")) / "config" / "pump_rotor.yaml")
+        candidates.append(Path(get_package_share_directory("rotor_monitor")) / "config" / name)
     except Exception:  # noqa: S110 - ament index absent or package not installed
         pass
     for candidate in candidates:
         if candidate.is_file():
             return candidate
     return candidates[0]
+
+
+def default_config_path() -> Path:
+    """The packaged default rotor: config/pump_rotor.yaml (source tree or ament share folder)."""
+    return shipped_config_file("pump_rotor.yaml")
 
 
 def config_defaults_of(cls: type) -> dict[str, Any]:

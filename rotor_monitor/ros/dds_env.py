@@ -31,6 +31,8 @@ from __future__ import annotations
 from collections.abc import Mapping, MutableMapping
 from pathlib import Path
 
+from rotor_monitor.config import shipped_config_file
+
 PROFILE_NAME = "fastdds_loopback.xml"
 PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 REMOVED_VARIABLES = ("ROS_LOCALHOST_ONLY", "ROS_DISCOVERY_SERVER", "ROS_STATIC_PEERS")
@@ -38,18 +40,7 @@ REMOVED_VARIABLES = ("ROS_LOCALHOST_ONLY", "ROS_DISCOVERY_SERVER", "ROS_STATIC_P
 
 def loopback_profile_path() -> Path:
     """Absolute path of the shipped profile: config/ of the source tree, else share/rotor_monitor/config."""
-    here = Path(__file__).resolve().parent
-    candidates = [here.parents[1] / "config" / PROFILE_NAME]
-    try:  # installed: share/rotor_monitor/config
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory("rotor_monitor")) / "config" / PROFILE_NAME)
-    except Exception:  # noqa: S110 - ament index absent or package not installed
-        pass
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    return candidates[0]
+    return shipped_config_file(PROFILE_NAME)
 
 
 def dds_env(profile: Path | None = None) -> dict[str, str]:
