@@ -38,6 +38,13 @@ SAFE_LOADERS = {"SafeLoader", "CSafeLoader"}
 SUBPROCESS_OK = {
     "demo.py",  # starts rotor-monitor run / simulate and unshare, argument lists only
     "engine/lookahead.py",  # starts its own worker module with sys.executable, stdin/stdout pipes only
+    "numerics.py",  # can_run_kernel: sys.executable -c a fixed probe, under OPENBLAS_CORETYPE=<kernel>
+}
+CTYPES_OK = {
+    "numerics.py",  # one call into numpy's bundled OpenBLAS: its kernel's name (a C string)
+}
+EXEC_OK = {
+    "cli/replay.py",  # re-runs itself (sys.executable, its own arguments) under the recording's OpenBLAS kernel
 }
 DYNAMIC_IMPORT_OK = {
     ("cli/__init__.py", "rotor_monitor.cli."),  # a module of the COMMANDS tuple
@@ -62,7 +69,8 @@ def test_no_code_execution_or_network(name: str, tree: ast.Module) -> None:
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             mods = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module or ""]
             for mod in mods:
-                if mod.split(".")[0] in FORBIDDEN_MODULES and not (mod == "subprocess" and name in SUBPROCESS_OK):
+                allowed = (mod == "subprocess" and name in SUBPROCESS_OK) or (mod == "ctypes" and name in CTYPES_OK)
+                if mod.split(".")[0] in FORBIDDEN_MODULES and not allowed:
                     problems.append(f"line {node.lineno}: imports {mod}")
         elif isinstance(node, ast.Call):
             func = node.func
@@ -81,8 +89,9 @@ def test_no_code_execution_or_network(name: str, tree: ast.Module) -> None:
                     safe |= isinstance(loader, ast.Attribute) and loader.attr in SAFE_LOADERS
                     if not safe:
                         problems.append(f"line {node.lineno}: yaml.{func.attr} without a safe loader")
-            spawn = {"system", "popen", "execv", "execvp", "spawnv"}
-            if isinstance(func, ast.Attribute) and func.attr in spawn and ast.unparse(func.value) == "os":
+            spawn = {"system", "popen", "execv", "execvp", "execve", "execvpe", "execl", "execlp", "spawnv", "spawnve"}
+            spawns = isinstance(func, ast.Attribute) and func.attr in spawn and ast.unparse(func.value) == "os"
+            if spawns and not (func.attr == "execve" and name in EXEC_OK):
                 problems.append(f"line {node.lineno}: os.{func.attr}")
             if isinstance(func, ast.Attribute) and func.attr == "import_module":
                 first = node.args[0] if node.args else None
