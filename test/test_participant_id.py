@@ -108,6 +108,41 @@ def test_live_port_locks_are_found_read_only(tmp_path):
     assert pid.locked_port_numbers(tmp_path) == set()
 
 
+def _port_files(shm: Path, port: int) -> list[Path]:
+    name = f"fastrtps_port{port}"
+    files = [shm / name, shm / f"sem.{name}_mutex", shm / f"{name}_el"]
+    for f in files:
+        f.write_bytes(b"x")
+    return files
+
+
+def test_dead_nodes_ports_are_removed_live_and_foreign_ones_kept(tmp_path):
+    """Of the recorded ports, a dead reader's files go (segment, named mutex, lock file); a port whose
+    lock a live process holds stays, and so does everything not recorded, and a planted symlink."""
+    dead, live, foreign = _port_files(tmp_path, 7413), _port_files(tmp_path, 7415), _port_files(tmp_path, 7417)
+    target = tmp_path / "elsewhere"
+    target.write_text("not ours")
+    (tmp_path / "fastrtps_port7419").symlink_to(target)
+    (tmp_path / "fastrtps_port7419_el").write_bytes(b"")
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import fcntl, os, sys, time\nfd = os.open(sys.argv[1], os.O_RDONLY)\n"
+         "fcntl.flock(fd, fcntl.LOCK_EX)\nprint('held', flush=True)\ntime.sleep(60)", str(live[2])],
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert pid.port_lock_holders(tmp_path) == {7415: holder.pid}
+        removed, still = pid.clean_dead_ports([7413, 7415, 7419, 7421], tmp_path)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert sorted(removed) == sorted([*(f.name for f in dead), "fastrtps_port7419_el"])
+    assert not any(f.exists() for f in dead)
+    assert all(f.exists() for f in live + foreign) and still == {7415}
+    assert (tmp_path / "fastrtps_port7419").is_symlink() and target.read_text() == "not ours"
+
+
 def test_successive_starts_take_different_ids_and_leave_the_environment(tmp_path):
     env = with_dds_env({})
     profile = env[pid.PROFILE_VARIABLE]

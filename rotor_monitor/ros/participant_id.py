@@ -18,10 +18,19 @@ other free ID has been used since, far longer than a publisher remembers a dead 
 kept in :data:`RECORD_NAME` in the shared-memory folder (the scope of Fast DDS's port names), under an
 exclusive ``flock`` held until the participant exists, so nodes starting together take different IDs.
 
-Nothing of Fast DDS's is touched: its files are only read (names, and ``/proc/locks`` for which port
-locks a live process holds). Anything unexpected (no profile to copy, no ``/dev/shm``, another RMW)
-leaves the participant to Fast DDS as before. ``ROTOR_MONITOR_PARTICIPANT_ID=auto`` turns this off
-(to see the blindness it prevents); ``ROTOR_MONITOR_PARTICIPANT_ID=<n>`` fixes the ID.
+A node killed while it held its port's interprocess mutex leaves that mutex locked, and a publisher
+still sending to the dead reader then waits on it in every send while it holds its writer's lock,
+which stops its discovery too: with Fast DDS's own choice the next node took that port and Fast DDS
+removed the dead one's files; with ports of its own, every later restart was blind (seen under two
+CPU hogs, caught with gdb: the publisher in ``Port::regenerate_port``). So the record also keeps the
+shared-memory ports this host's nodes' participants got, and a starting node first removes what
+Fast DDS left of those whose reader is dead (:func:`clean_dead_ports`, as ``fastdds shm clean``
+does: segment, named mutex, lock file; dead = this process gets the port's exclusive lock, which a
+live reader holds as long as it lives). No other Fast DDS file is touched; the others are only read
+(names, and ``/proc/locks`` for which port locks a live process holds). Anything unexpected (no
+profile to copy, no ``/dev/shm``, another RMW) leaves the participant to Fast DDS as before.
+``ROTOR_MONITOR_PARTICIPANT_ID=auto`` turns this off (to see the blindness it prevents);
+``ROTOR_MONITOR_PARTICIPANT_ID=<n>`` fixes the ID.
 """
 
 from __future__ import annotations
@@ -31,6 +40,7 @@ import fcntl
 import json
 import os
 import re
+import stat
 import tempfile
 import time
 import xml.etree.ElementTree as ET
@@ -61,11 +71,13 @@ class Choice:
 
     participant_id: int | None  # None: left to Fast DDS
     reason: str
+    cleaned: tuple[str, ...] = ()  # what was removed of this host's dead nodes' ports
 
     def text(self) -> str:
         """For the log: ``5 (free, ...)`` or ``left to Fast DDS (...)``."""
         chosen = "left to Fast DDS" if self.participant_id is None else str(self.participant_id)
-        return f"{chosen} ({self.reason})"
+        cleaned = f"; removed the shared-memory ports of dead nodes: {', '.join(self.cleaned)}" if self.cleaned else ""
+        return f"{chosen} ({self.reason}){cleaned}"
 
 
 def ports_of(participant_id: int, domain_id: int) -> tuple[int, int]:
@@ -74,9 +86,9 @@ def ports_of(participant_id: int, domain_id: int) -> tuple[int, int]:
     return base + OFFSET_META, base + OFFSET_USER
 
 
-def locked_port_numbers(shm_dir: Path = SHM_DIR, proc_locks: Path = Path("/proc/locks")) -> set[int]:
-    """Shared-memory port numbers whose lock file (``<prefix>_port<N>_el``) a live process has locked:
-    a live reader's ports. Read-only: matched by inode in ``/proc/locks``."""
+def port_lock_holders(shm_dir: Path = SHM_DIR, proc_locks: Path = Path("/proc/locks")) -> dict[int, int]:
+    """``{shared-memory port number: pid}`` of the port lock files (``<prefix>_port<N>_el``) a live
+    process has locked: the live readers' ports. Read-only: matched by inode in ``/proc/locks``."""
     try:
         dev = os.stat(shm_dir).st_dev
         inodes: dict[int, int] = {}
@@ -87,18 +99,71 @@ def locked_port_numbers(shm_dir: Path = SHM_DIR, proc_locks: Path = Path("/proc/
                     inodes[entry.inode()] = int(match.group(2))
         text = proc_locks.read_text()
     except OSError:
-        return set()
+        return {}
     major, minor = os.major(dev), os.minor(dev)
-    found: set[int] = set()
+    found: dict[int, int] = {}
     for line in text.splitlines():
-        for field in line.split():
-            if field.count(":") != 2:
+        fields = line.split()
+        for i, field in enumerate(fields):
+            if field.count(":") != 2 or i == 0:
                 continue
             maj, mnr, ino = field.split(":")
             with contextlib.suppress(ValueError):
                 if int(maj, 16) == major and int(mnr, 16) == minor and int(ino) in inodes:
-                    found.add(inodes[int(ino)])
+                    found[inodes[int(ino)]] = int(fields[i - 1])
     return found
+
+
+def locked_port_numbers(shm_dir: Path = SHM_DIR, proc_locks: Path = Path("/proc/locks")) -> set[int]:
+    """Shared-memory port numbers whose lock file a live process has locked: a live reader's ports."""
+    return set(port_lock_holders(shm_dir, proc_locks))
+
+
+def _regular(path: Path) -> bool:
+    try:
+        return stat.S_ISREG(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def clean_dead_ports(ports: set[int] | list[int], shm_dir: Path = SHM_DIR) -> tuple[list[str], set[int]]:
+    """Remove what Fast DDS left of these shared-memory ports (this host's dead nodes' own ports) once
+    their reader is dead: the segment, its named mutex and its lock file, as ``fastdds shm clean``
+    does. Returns the names removed and the ports still live (kept). Why: a node killed while it held
+    its port's mutex leaves the mutex locked, and a publisher still sending to the dead reader then
+    waits on it in every send while holding its writer's lock, which stops its discovery too (seen:
+    every later restart blind). Dead: this process takes the port's exclusive lock (a live reader
+    holds it for as long as it lives). Regular files only; nothing else is touched."""
+    removed: list[str] = []
+    live: set[int] = set()
+    for port in sorted(set(ports)):
+        for prefix in ("fastrtps", "fastdds"):
+            name = f"{prefix}_port{port}"
+            lock_path = shm_dir / f"{name}_el"
+            if not _regular(lock_path):
+                continue
+            try:
+                fd = os.open(lock_path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+            except OSError:
+                continue
+            try:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    live.add(port)  # a live reader holds it
+                    continue
+                for path in (shm_dir / name, shm_dir / f"sem.{name}_mutex"):
+                    if _regular(path):
+                        with contextlib.suppress(OSError):
+                            os.unlink(path)
+                            removed.append(path.name)
+                with contextlib.suppress(OSError):  # the lock file last, still holding it
+                    if os.path.samestat(os.fstat(fd), os.lstat(lock_path)):
+                        os.unlink(lock_path)
+                        removed.append(lock_path.name)
+            finally:
+                os.close(fd)
+    return removed, live
 
 
 def bound_udp_ports(proc_net: Path = Path("/proc/net")) -> set[int]:
@@ -162,6 +227,7 @@ class _Record:
     def __init__(self, shm_dir: Path) -> None:
         self.fd = -1
         self.last_used: dict[int, float] = {}
+        self.ports: set[int] = set()  # shared-memory ports this host's nodes' participants got
         try:
             fd = os.open(shm_dir / RECORD_NAME, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o666)
         except OSError:
@@ -181,12 +247,14 @@ class _Record:
             size = os.fstat(fd).st_size
             data = json.loads(os.pread(fd, size, 0).decode() or "{}") if size else {}
             self.last_used = {int(k): float(v) for k, v in data.get("last_used", {}).items()}
+            self.ports = {int(p) for p in data.get("ports", [])}
 
     def save(self, participant_id: int, now: float) -> None:
         if self.fd < 0:
             return
         self.last_used[participant_id] = now
-        text = json.dumps({"last_used": {str(k): v for k, v in sorted(self.last_used.items())}})
+        used = {str(k): v for k, v in sorted(self.last_used.items())}
+        text = json.dumps({"last_used": used, "ports": sorted(self.ports)})
         with contextlib.suppress(OSError):
             os.ftruncate(self.fd, 0)
             os.pwrite(self.fd, text.encode(), 0)
@@ -222,7 +290,11 @@ def own_participant_id(environ: MutableMapping[str, str] | None = None, shm_dir:
         domain_id = 0
     record = _Record(shm_dir) if shm_dir.is_dir() else None
     tmp_path: str | None = None
+    cleaned: tuple[str, ...] = ()
     try:
+        if record is not None and record.fd >= 0:
+            removed, record.ports = clean_dead_ports(record.ports, shm_dir)
+            cleaned = tuple(removed)
         fixed = env.get(ENV, "")
         if fixed.isdigit():
             participant_id: int | None = int(fixed)
@@ -232,7 +304,7 @@ def own_participant_id(environ: MutableMapping[str, str] | None = None, shm_dir:
             participant_id = choose_id(record.last_used if record else {}, busy, domain_id)
             reason = "free, used least recently by this host's nodes"
         if participant_id is None:
-            yield Choice(None, f"no free participant ID among 0..{ID_COUNT - 1}")
+            yield Choice(None, f"no free participant ID among 0..{ID_COUNT - 1}", cleaned)
             return
         try:
             text = profile_with_id(source, participant_id)
@@ -240,17 +312,19 @@ def own_participant_id(environ: MutableMapping[str, str] | None = None, shm_dir:
             with os.fdopen(fd, "wb") as handle:
                 handle.write(text)
         except (OSError, ValueError, ET.ParseError) as exc:
-            yield Choice(None, f"profile {source} not copied: {exc}")
+            yield Choice(None, f"profile {source} not copied: {exc}", cleaned)
             return
         env[PROFILE_VARIABLE] = tmp_path
         try:
-            yield Choice(participant_id, reason)
+            yield Choice(participant_id, reason, cleaned)
         finally:
             if source_text:
                 env[PROFILE_VARIABLE] = source_text
             else:
                 env.pop(PROFILE_VARIABLE, None)
         if record is not None:
+            me = os.getpid()
+            record.ports |= {port for port, pid in port_lock_holders(shm_dir).items() if pid == me}
             record.save(participant_id, time.time())
     finally:
         if tmp_path:
