@@ -17,6 +17,7 @@ import ctypes
 import functools
 import glob
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -95,6 +96,12 @@ def current() -> Numerics:
     except (OSError, AttributeError):
         kernel = UNKNOWN
     return Numerics(kernel, _numpy_simd(), np.__version__)
+
+
+def is_kernel_name(text: str) -> bool:
+    """A name OpenBLAS could call a kernel (``Haswell``, ``SkylakeX``...): letters and digits only, so
+    that a value read from a bag is never anything else in OPENBLAS_CORETYPE."""
+    return re.fullmatch(r"[A-Za-z][A-Za-z0-9]{0,31}", text) is not None
 
 
 _PROBE = "import numpy as n; a = n.random.default_rng(0).normal(size=(48, 48)); n.linalg.eigvals(a); a @ a"

@@ -166,6 +166,17 @@ def test_successive_starts_take_different_ids_and_leave_the_environment(tmp_path
         assert choice.participant_id is None and env[pid.PROFILE_VARIABLE] == profile
 
 
+@pytest.mark.parametrize("value", ["abc", "-1", "120", "7x", "1e3"])
+def test_a_bad_participant_id_setting_is_said_and_ignored(tmp_path, value):
+    env = with_dds_env({})
+    env[pid.ENV] = value
+    profile = env[pid.PROFILE_VARIABLE]
+    with pid.own_participant_id(env, tmp_path) as choice:
+        assert choice.participant_id is None and env[pid.PROFILE_VARIABLE] == profile
+    assert f"{pid.ENV}={value!r} is neither 'auto' nor a participant ID 0..119: ignored" in choice.text()
+    assert not (tmp_path / pid.RECORD_NAME).exists()
+
+
 def test_a_record_that_is_a_symlink_is_not_followed(tmp_path):
     target = tmp_path / "elsewhere.txt"
     target.write_text("not ours\n")

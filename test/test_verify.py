@@ -24,7 +24,7 @@ import pytest
 from mcap.records import Message
 
 from rotor_monitor.cli import main as cli_main
-from rotor_monitor.numerics import Numerics, can_run_kernel
+from rotor_monitor.numerics import Numerics, can_run_kernel, is_kernel_name
 from rotor_monitor.recording.reader import open_reader
 from rotor_monitor.recording.repair import _rewrite, bag_files, scan_file
 from rotor_monitor.recording.replay import (
@@ -422,3 +422,23 @@ def test_twenty_fresh_processes_give_the_recorded_bits(tmp_path) -> None:
         found = verdicts(out)
         assert found[ROTOR_STATE] == (151, 151, "identical") and found[ALERT][2] == "identical", out
         assert found[ALERT][0] > 0, out
+
+
+def test_a_bag_s_kernel_name_is_only_ever_a_name(tmp_path) -> None:
+    """The recorded kernel goes into OPENBLAS_CORETYPE only if it is a name: a hostile value in a bag's
+    metadata is said and the replay runs with this CPU's kernel, under the tolerance."""
+    assert is_kernel_name("Haswell") and is_kernel_name("SkylakeX") and is_kernel_name("Zen")
+    for bad in ("", "Has well", "Haswell; rm -rf /", "../x", "7up", "A" * 40, "Haswell\n"):
+        assert not is_kernel_name(bad), bad
+    bag = tmp_path / "hostile"
+    shutil.copytree(SAMPLE, bag)
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("rotor_monitor.blas_kernel: Haswell",
+                                             "rotor_monitor.blas_kernel: 'Haswell; echo pwned'"))  # fmt: skip
+    assert numerics_of(bag).blas_kernel == "Haswell; echo pwned"
+    proc = subprocess.run([EXE, "replay", str(bag), "-o", str(tmp_path / "out"), "--verify", "--quiet"], env=_env(None),
+                          capture_output=True, text=True, timeout=300, cwd=REPO, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "the bag's OpenBLAS kernel 'Haswell; echo pwned' is not a kernel name" in proc.stderr, proc.stderr
+    assert not re.search(r"^pwned$", proc.stdout + proc.stderr, re.M)  # nothing ran it
+    assert "floats within 1e-06 relative" in proc.stdout, proc.stdout

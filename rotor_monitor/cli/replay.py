@@ -84,6 +84,10 @@ def _under_the_recorded_kernel(args: argparse.Namespace) -> None:
     if recorded is None or recorded.blas_kernel in (numerics.UNKNOWN, here.blas_kernel):
         return
     kernel = recorded.blas_kernel
+    if not numerics.is_kernel_name(kernel):
+        print(f"rotor-monitor replay: the bag's OpenBLAS kernel {kernel!r} is not a kernel name: replaying with "
+              f"{here.blas_kernel}", file=sys.stderr)  # fmt: skip
+        return
     if not numerics.can_run_kernel(kernel):
         print(f"rotor-monitor replay: this CPU cannot run the recording's OpenBLAS {kernel} kernel: replaying with "
               f"{here.blas_kernel}", file=sys.stderr)  # fmt: skip

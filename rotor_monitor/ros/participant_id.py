@@ -58,6 +58,8 @@ RECORD_NAME = "rotor_monitor_participant_ids.json"
 #: IDs 0..ID_COUNT-1: the participants the loopback profile's unicast discovery contacts
 #: (maxInitialPeersRange in config/fastdds_loopback.xml).
 ID_COUNT = 32
+#: The largest participant ID whose ports stay in its domain's range (10 + 2 n < 250).
+MAX_ID = 119
 LOCK_WAIT_S = 5.0
 # RTPS well-known ports: PB + DG * domain + d1 (metatraffic) or d3 (user) + PG * participant ID.
 PORT_BASE, DOMAIN_GAIN, PARTICIPANT_GAIN, OFFSET_META, OFFSET_USER = 7400, 250, 2, 10, 11
@@ -279,6 +281,10 @@ def own_participant_id(environ: MutableMapping[str, str] | None = None, shm_dir:
     if not _applies(env):
         yield Choice(None, f"{ENV}=auto" if env.get(ENV) else "not Fast DDS")
         return
+    fixed = env.get(ENV, "").strip()
+    if fixed and not (fixed.isdigit() and int(fixed) <= MAX_ID):
+        yield Choice(None, f"{ENV}={fixed!r} is neither 'auto' nor a participant ID 0..{MAX_ID}: ignored")
+        return
     source_text = env.get(PROFILE_VARIABLE, "")
     source = Path(source_text) if source_text else None
     if source is None and env.get("SKIP_DEFAULT_XML_FILE") != "1" and Path("DEFAULT_FASTRTPS_PROFILES.xml").exists():
@@ -295,8 +301,7 @@ def own_participant_id(environ: MutableMapping[str, str] | None = None, shm_dir:
         if record is not None and record.fd >= 0:
             removed, record.ports = clean_dead_ports(record.ports, shm_dir)
             cleaned = tuple(removed)
-        fixed = env.get(ENV, "")
-        if fixed.isdigit():
+        if fixed:
             participant_id: int | None = int(fixed)
             reason = f"{ENV}={fixed}"
         else:
