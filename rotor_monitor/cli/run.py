@@ -97,14 +97,26 @@ def run(args: argparse.Namespace) -> int:
     rclpy.init(args=["rotor-monitor", *args.ros_args])
     nodes: list[RotorMonitorNode] = []
     try:
-        # The first node creates the process's DDS participant: with ports no SIGKILLed predecessor had.
-        with own_participant_id() as participant:
-            for namespace in pumps or [None]:
-                nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
-        nodes[0].get_logger().info(f"DDS participant ID {participant.text()}")
-        executor = make_executor(args.executor)
-        for node in nodes:
-            executor.add_node(node)
+        try:
+            # The first node creates the process's DDS participant: with ports no SIGKILLed predecessor had.
+            with own_participant_id() as participant:
+                for namespace in pumps or [None]:
+                    nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
+            nodes[0].get_logger().info(f"DDS participant ID {participant.text()}")
+            if not rclpy.ok():  # SIGINT/SIGTERM while the nodes were made: the shutdown asked for
+                return 0
+            executor = make_executor(args.executor)
+            for node in nodes:
+                executor.add_node(node)
+        except RotorMonitorError:
+            raise
+        except Exception:
+            # SIGINT/SIGTERM during start-up: rclpy's handler has shut the context down, and what was
+            # being created next fails on it ("the given context is not valid"); that is the shutdown
+            # asked for (the nodes made so far close below), not an error.
+            if rclpy.ok():
+                raise
+            return 0
         with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
             if args.executor == "fast":
                 from rotor_monitor.ros.spin import spin_fast

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import struct
 
 import numpy as np
@@ -331,3 +332,44 @@ def test_run_rejects_a_bad_lookahead_value(capsys):
         main(["run", "--lookahead", "maybe"])
     assert exc.value.code == 2
     assert "--lookahead: invalid choice: 'maybe'" in capsys.readouterr().err
+
+
+SIGINT_DURING_START = r"""
+import sys
+import rclpy
+import rotor_monitor.cli.run as run_cmd
+
+real = run_cmd.make_executor
+
+
+def shutdown_then_make(kind):
+    # The race seen in a fresh-clone CI run: SIGINT right after the node logged "monitoring ... on",
+    # before the executor exists. rclpy's signal handler shuts the context down; do what it does.
+    rclpy.shutdown()
+    return real(kind)
+
+
+run_cmd.make_executor = shutdown_then_make
+from rotor_monitor.cli import main
+
+sys.exit(main(["run", "--lookahead", "off", "--ros-args", "-p", "recording.enabled:=false"]))
+"""
+
+
+def test_run_ends_cleanly_when_shut_down_during_start_up(tmp_path):
+    """A real node in its own process whose context is shut down (as SIGINT does) between the node and
+    the executor: exit 0, no traceback (it was exit 1 with an RCLError). The race is forced by
+    wrapping make_executor (the only stand-in here: a signal cannot be timed into that gap)."""
+    import os
+    import subprocess
+    import sys
+
+    from rotor_monitor.ros.dds_env import with_dds_env
+
+    proc = subprocess.run([sys.executable, "-c", SIGINT_DURING_START], env=with_dds_env(os.environ), cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    # rclpy's own Executor.__del__ complains about the executor its constructor left half made ("Exception
+    # ignored ... _sigint_gc"): rclpy's noise, not a traceback of this program's.
+    ours = re.sub(r"Exception ignored in: <function Executor.__del__.*?_sigint_gc'\n", "", proc.stderr, flags=re.S)
+    assert "monitoring" in ours and "Traceback" not in ours and "RCLError" not in ours, proc.stderr[-3000:]
