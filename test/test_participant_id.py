@@ -26,15 +26,17 @@ def test_ports_are_the_rtps_well_known_ones():
     assert pid.ports_of(1, 2) == (7912, 7913)
 
 
-def test_choice_is_the_free_id_used_least_recently():
-    assert pid.choose_id({}, set(), 0) == 0
-    assert pid.choose_id({0: 10.0}, set(), 0) == 1
+def test_choice_is_the_free_id_used_least_recently_from_the_top():
+    assert pid.choose_id({}, set(), 0) == 31  # away from the lowest ports, which other processes take
+    assert pid.choose_id({31: 10.0}, set(), 0) == 30
     last = {n: 100.0 + n for n in range(pid.ID_COUNT)}
-    assert pid.choose_id(last, set(), 0) == 0  # every one used: the oldest
-    last[0] = 1000.0
-    assert pid.choose_id(last, set(), 0) == 1
-    busy = {7413}  # ID 1's user port is held by a live participant
-    assert pid.choose_id(last, busy, 0) == 2
+    assert pid.choose_id(last, set(), 0) == 16  # every one used: the oldest of the top half
+    last[16] = 1000.0
+    assert pid.choose_id(last, set(), 0) == 17
+    busy = {7445}  # ID 17's user port is held by a live participant
+    assert pid.choose_id(last, busy, 0) == 18
+    top = {p for n in pid.NODE_IDS for p in pid.ports_of(n, 0)}
+    assert pid.choose_id(last, top, 0) == 0  # the top half taken: the oldest of the rest
     every_port = {p for n in range(pid.ID_COUNT) for p in pid.ports_of(n, 0)}
     assert pid.choose_id({}, every_port, 0) is None
 
@@ -156,8 +158,8 @@ def test_successive_starts_take_different_ids_and_leave_the_environment(tmp_path
         assert not copy.exists()  # the private copy is gone
         chosen.append(choice.participant_id)
         time.sleep(0.002)  # distinct wall-clock stamps
-    free = len(set(chosen))  # all 32 unless a live participant of this namespace holds some
-    assert free >= pid.ID_COUNT - 4, chosen
+    free = len(set(chosen))  # the 16 of the top half, unless a live participant of this namespace holds some
+    assert len(pid.NODE_IDS) - 4 <= free <= len(pid.NODE_IDS), chosen
     assert len(set(chosen[:free])) == free, chosen  # no ID again before every free one had its turn
     assert chosen[free] == chosen[0], chosen  # then the least recently used comes back first
     assert (tmp_path / pid.RECORD_NAME).is_file()

@@ -11,10 +11,11 @@ sample for 1-3 s) or removed (blind for good; ``fastrtps_port7417 (deleted)`` in
 ``/proc/PID/maps``). A new subscription does not help: the participant keeps its port.
 
 So the node's participant gets an explicit participant ID (``<participantID>`` in a private copy of
-the Fast DDS profile, loaded when the participant is created): the one among 0..31 (the 32 initial
-peers the loopback profile's discovery contacts) whose ports no live participant holds and that this
-host's rotor_monitor nodes used least recently. Its ports are then a predecessor's only after every
-other free ID has been used since, far longer than a publisher remembers a dead reader. The choice is
+the Fast DDS profile, loaded when the participant is created): the one among 16..31 (the top half
+of the 32 initial peers the loopback profile's discovery contacts; other processes take the lowest
+free ports) whose ports no live participant holds and that this host's rotor_monitor nodes used
+least recently. Its ports are then a predecessor's only after every other free ID of the band has
+been used since (16 starts), and a dead node's own ports are cleaned (below). The choice is
 kept in :data:`RECORD_NAME` in the shared-memory folder (the scope of Fast DDS's port names), under an
 exclusive ``flock`` held until the participant exists, so nodes starting together take different IDs.
 
@@ -58,6 +59,8 @@ RECORD_NAME = "rotor_monitor_participant_ids.json"
 #: IDs 0..ID_COUNT-1: the participants the loopback profile's unicast discovery contacts
 #: (maxInitialPeersRange in config/fastdds_loopback.xml).
 ID_COUNT = 32
+#: The IDs a node takes first: the top half, away from the lowest ports other processes take.
+NODE_IDS = range(ID_COUNT // 2, ID_COUNT)
 #: The largest participant ID whose ports stay in its domain's range (10 + 2 n < 250).
 MAX_ID = 119
 LOCK_WAIT_S = 5.0
@@ -181,11 +184,18 @@ def bound_udp_ports(proc_net: Path = Path("/proc/net")) -> set[int]:
 
 
 def choose_id(last_used: dict[int, float], busy_ports: set[int], domain_id: int) -> int | None:
-    """The free participant ID used least recently (never used first, then the lowest), or None."""
+    """The free participant ID of :data:`NODE_IDS` used least recently (never used first, then the
+    highest), else the free one of 0..31 used least recently; None if none is free.
+
+    From the top: every other process's first participant takes the lowest free ports (ID 0 up), so a
+    dead node's ports up there are not the next process's, which would otherwise take them while a
+    publisher still sends to the dead reader (seen: a dashboard started after a node was SIGKILLed,
+    blind)."""
     free = [n for n in range(ID_COUNT) if not busy_ports.intersection(ports_of(n, domain_id))]
     if not free:
         return None
-    return min(free, key=lambda n: (last_used.get(n, 0.0), n))
+    band = [n for n in free if n in NODE_IDS] or free
+    return min(band, key=lambda n: (last_used.get(n, 0.0), -n))
 
 
 def profile_with_id(source: Path | None, participant_id: int) -> bytes:
