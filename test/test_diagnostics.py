@@ -73,6 +73,9 @@ def test_never_sampled_is_stale_after_the_timeout(engine):
     assert (early.level, early.message) == (Level.OK, "no speed sample received yet")
     late = _speed_input(diag.statuses(engine, None, 3 * NS))
     assert late.level == Level.STALE and late.message == "no speed sample received in 3 s since start"
+    # At exactly the timeout already STALE: a replay's report lands there, the node's timer just after.
+    exact = _speed_input(_diagnostics().statuses(engine, None, int(_diagnostics().stale_timeout_s * NS)))
+    assert exact.level == Level.STALE, exact.message
 
 
 def test_processing_lag_warns_in_its_period_only_with_its_figures(default_engine_factory):

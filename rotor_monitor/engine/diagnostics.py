@@ -243,8 +243,10 @@ class SessionDiagnostics:
             # Never sampled: STALE (no data) once the stale timeout has passed since start, as after
             # a silence, so a dashboard does not show OK for a pump nobody is watching. Diagnostics
             # only: the engine's alerts stay those of the samples, which a replay reproduces.
+            # ">=": a replay reports at exactly start + k periods, the node's timer a little later; with
+            # ">" a first sample between the two made the node say STALE and its replay not.
             silent_s = (now_ns - self.started_ns) / NS
-            if silent_s > self.stale_timeout_s:
+            if silent_s >= self.stale_timeout_s:
                 level = Level.STALE
                 texts = [f"no speed sample received in {silent_s:.0f} s since start"]
             else:
