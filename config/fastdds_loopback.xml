@@ -17,11 +17,15 @@
     processes of one machine Fast DDS sends user data over shared memory; discovery goes over UDP.
   - Discovery: unicast on 127.0.0.1 only (a unicast metatraffic locator, so no multicast locator is
     created), initial peers 127.0.0.1: the participants of this machine at ports 7410 + 2 n.
-    Each participant announces itself every 1 s instead of Fast DDS's 3 s (the lease stays 20 s):
+    Each participant announces itself every 1 s instead of Fast DDS's 3 s:
     a newly started participant now and then misses the direct reply of a running one and learns of
     it only from that one's next periodic announcement, so a node restarted beside a running speed
     publisher waited up to 3 s for its first sample (test/reliability/test_node_restart.py: max
     2.0-2.9 s in 40 restarts with 3 s, 1.3 s with 1 s; over UDP on 127.0.0.1 only).
+    Its lease is 5 s instead of Fast DDS's 20 s: a publisher goes on sending to a SIGKILLed node's
+    ports for the dead node's lease, and a node restarted on those ports while it still does gets no
+    sample (rotor_monitor/ros/participant_id.py). Node IDs come back after 16 restarts; under a CPU hog
+    16 restarts took less than 20 s and one restart in 40 was blind (fresh-clone CI run).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -48,6 +52,9 @@
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
         <discovery_config>
+          <leaseDuration>
+            <sec>5</sec>
+          </leaseDuration>
           <leaseAnnouncement>
             <sec>1</sec>
           </leaseAnnouncement>

@@ -57,14 +57,17 @@ def test_profile_copy_sets_the_id_and_keeps_the_rest():
     )
 
 
-def test_the_shipped_profile_announces_every_second():
+def test_the_shipped_profile_announces_every_second_with_a_5_s_lease():
     """A restarted node that missed a running publisher's direct reply learns of it at the publisher's
-    next announcement: 1 s in the shipped profile (Fast DDS: 3 s); the lease is Fast DDS's (20 s)."""
+    next announcement: 1 s in the shipped profile (Fast DDS: 3 s). A dead node's lease is 5 s (Fast
+    DDS: 20 s): a publisher stops sending to a dead node's ports long before the band of 16 node IDs
+    gives them to a node again (16 restarts)."""
     disc = ET.parse(loopback_profile_path()).getroot().find(f".//{NS}builtin/{NS}discovery_config")
     period = disc.find(f"{NS}leaseAnnouncement")
     seconds = float(period.findtext(f"{NS}sec", "0")) + float(period.findtext(f"{NS}nanosec", "0")) / 1e9
     assert seconds == 1.0
-    assert disc.find(f"{NS}leaseDuration") is None
+    lease = disc.find(f"{NS}leaseDuration")
+    assert float(lease.findtext(f"{NS}sec", "0")) + float(lease.findtext(f"{NS}nanosec", "0")) / 1e9 == 5.0
 
 
 def test_profile_copy_of_no_profile_and_of_a_dds_root(tmp_path):

@@ -1,23 +1,25 @@
 """Give a (re)started node DDS ports that no dead predecessor had: a participant ID of its own.
 
-Why (issue 13, item 6; strace and /proc of a 1 kHz publisher beside a node restarted by SIGKILL, Fast
-DDS 2.14.5): every process's first participant has participant ID 0, and Fast DDS moves its ports up
-(7410 + 2 n, 7411 + 2 n, domain 0) until it finds free ones, so a node restarted after SIGKILL gets
-its dead predecessor's ports. A publisher goes on sending to the dead reader until the reader's lease
-runs out (20 s by default): into the dead reader's shared-memory segment, which it keeps mapped, and
-then, for every sample, into a segment it creates and removes again under the same port name. A new
-reader on that port races with this: it listens on a segment the publisher has just replaced (no
-sample for 1-3 s) or removed (blind for good; ``fastrtps_port7417 (deleted)`` in the node's
-``/proc/PID/maps``). A new subscription does not help: the participant keeps its port.
+Why (issue 13, item 6; strace and /proc of a 1 kHz publisher beside a node restarted by SIGKILL,
+Fast DDS 2.14.5): every process's first participant has participant ID 0, and Fast DDS moves its
+ports up (7410 + 2 n, 7411 + 2 n, domain 0) until it finds free ones, so a node restarted after
+SIGKILL gets its dead predecessor's ports. A publisher goes on sending to the dead reader until the
+reader's lease runs out (20 s by Fast DDS's default, 5 s in the loopback profile): into the dead
+reader's shared-memory segment, which it keeps mapped, and then, for every sample, into a segment it
+creates and removes again under the same port name. A new reader on that port races with this: it
+listens on a segment the publisher has just replaced (no sample for 1-3 s) or removed (blind for
+good; ``fastrtps_port7417 (deleted)`` in the node's ``/proc/PID/maps``). A new subscription does not
+help: the participant keeps its port.
 
 So the node's participant gets an explicit participant ID (``<participantID>`` in a private copy of
-the Fast DDS profile, loaded when the participant is created): the one among 16..31 (the top half
-of the 32 initial peers the loopback profile's discovery contacts; other processes take the lowest
-free ports) whose ports no live participant holds and that this host's rotor_monitor nodes used
-least recently. Its ports are then a predecessor's only after every other free ID of the band has
-been used since (16 starts), and a dead node's own ports are cleaned (below). The choice is
-kept in :data:`RECORD_NAME` in the shared-memory folder (the scope of Fast DDS's port names), under an
-exclusive ``flock`` held until the participant exists, so nodes starting together take different IDs.
+the Fast DDS profile, loaded when the participant is created): the one among 16..31 (the top half of
+the 32 initial peers the loopback profile's discovery contacts; other processes take the lowest free
+ports) whose ports no live participant holds and that this host's rotor_monitor nodes used least
+recently. Its ports are then a predecessor's only after every other free ID of the band has been
+used since (16 starts, which take longer than the profile's 5 s lease), and a dead node's own ports
+are cleaned (below). The choice is kept in :data:`RECORD_NAME` in the shared-memory folder (the
+scope of Fast DDS's port names), under an exclusive ``flock`` held until the participant exists, so
+nodes starting together take different IDs.
 
 A node killed while it held its port's interprocess mutex leaves that mutex locked, and a publisher
 still sending to the dead reader then waits on it in every send while it holds its writer's lock,
