@@ -216,8 +216,11 @@ def test_damaged_bag_gives_clear_error_and_nothing_is_overwritten(session, tmp_p
     assert (out / "precious.txt").read_text() == "keep me"
     assert cli_main(["replay", str(session), "-o", str(out), "--quiet"]) == 2
     assert (out / "precious.txt").exists()
+    assert cli_main(["replay", str(session), "-o", str(out), "--overwrite", "--quiet"]) == 2  # not a bag of ours
+    assert (out / "precious.txt").read_text() == "keep me"
+    (out / "precious.txt").unlink()
+    assert cli_main(["replay", str(session), "-o", str(out), "--quiet"]) == 0
     assert cli_main(["replay", str(session), "-o", str(out), "--overwrite", "--quiet", "--verify"]) == 0
-    assert not (out / "precious.txt").exists()
     assert compare_with_recorded(session, out)[ROTOR_STATE].bit_identical  # in this process: bit for bit
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no partial left behind
 

@@ -25,7 +25,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from rotor_monitor.cli import main
 from rotor_monitor.recording.repair import BagError
-from rotor_monitor.report import FIGURES, REPORT_FILE, ReportError, make_report
+from rotor_monitor.report import FIGURES, REPORT_FILE, REPORT_MARKER, ReportError, make_report
 from rotor_monitor.report.data import read_session
 
 REPO = Path(__file__).resolve().parent.parent
@@ -164,8 +164,13 @@ def test_report_refuses_non_empty_output_unless_overwrite(engine_bag: Path, tmp_
     with pytest.raises(ReportError, match=r"not empty.*--overwrite"):
         make_report(engine_bag, out)
     assert (out / "keep.txt").read_text() == "mine"  # nothing lost
+    with pytest.raises(ReportError, match=r"not a report this project wrote.*keep\.txt|no \.rotor_monitor_report"):
+        make_report(engine_bag, out, overwrite=True)  # --overwrite replaces only an earlier report
+    assert (out / "keep.txt").read_text() == "mine"
+    (out / "keep.txt").unlink()
+    make_report(engine_bag, out)
     report = make_report(engine_bag, out, overwrite=True)
-    assert report.html.is_file() and not (out / "keep.txt").exists()
+    assert report.html.is_file() and (out / REPORT_MARKER).is_file()
 
 
 def test_report_command(engine_bag: Path, tmp_path: Path, capsys) -> None:

@@ -9,14 +9,18 @@ version-9 form.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import functools
 import os
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from rotor_monitor.outputs import PlantedLinkError
 
 METADATA_FILE = "metadata.yaml"
 ROSBAG2_VERSION = 9
@@ -265,13 +269,25 @@ def render_metadata(
 
 
 def write_metadata(bag_dir: Path, text: str) -> None:
-    """Replace ``bag_dir/metadata.yaml`` atomically (write a temporary file, then rename)."""
+    """Replace ``bag_dir/metadata.yaml`` atomically (write a temporary file, then rename).
+
+    The temporary file has a fresh name (tempfile: created with O_EXCL, never through a planted
+    link), and a symbolic link at ``metadata.yaml`` is refused (PlantedLinkError), not replaced.
+    """
     target = Path(bag_dir) / METADATA_FILE
-    tmp = target.with_name(METADATA_FILE + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as handle:
-        handle.write(text)
-        handle.flush()
-    os.replace(tmp, target)
+    if target.is_symlink():
+        raise PlantedLinkError(target)
+    fd, name = tempfile.mkstemp(prefix=METADATA_FILE + ".", suffix=".tmp", dir=target.parent)
+    try:
+        os.fchmod(fd, 0o644)  # mkstemp makes it private; a bag is for reading
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+        os.replace(name, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(name)
+        raise
 
 
 def read_metadata(bag_dir: Path) -> dict | None:

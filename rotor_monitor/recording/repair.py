@@ -14,7 +14,7 @@ import contextlib
 import os
 import re
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from mcap.exceptions import McapError
@@ -25,6 +25,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.outputs import BAG, check_replaceable, create_new_file, make_sibling_dir, remove_tree, swap_into
 from rotor_monitor.recording.bagmeta import (
     METADATA_FILE,
     FileInfo,
@@ -213,7 +214,7 @@ def _channel_metadata(metadata: dict[str, str]) -> dict[str, str]:
 def _rewrite(records: list, target: Path, compression: str) -> None:
     """Write the kept records of a torn file as a complete MCAP file (messages in log-time order)."""
     kind = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}.get(compression, CompressionType.NONE)
-    with open(target, "xb") as handle:
+    with create_new_file(target) as handle:  # never through a planted link
         writer = McapWriter(handle, compression=kind)
         writer.start(profile="ros2", library="rotor_monitor bag repair (mcap-python)")
         schema_ids: dict[int, int] = {}
@@ -299,22 +300,65 @@ def _summary_agrees(path: Path, scan: FileScan) -> bool:
         return False
 
 
+def _planted_links(bag: Path) -> list[str]:
+    """Names in ``bag`` that repair reads, writes or renames (metadata.yaml*, *.mcap*) and that are
+    symbolic links: a repair would read or write through them, outside the bag."""
+    with os.scandir(bag) as entries:
+        return sorted(
+            e.name for e in entries if e.is_symlink() and (e.name.startswith(METADATA_FILE) or ".mcap" in e.name)
+        )
+
+
 def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True) -> RepairReport:
     """Repair ``bag`` in place (torn originals kept as ``*.mcap.torn``) or into ``output`` (a new dir).
 
-    Always writes a fresh metadata.yaml describing exactly what the files hold.
+    Always writes a fresh metadata.yaml describing exactly what the files hold. A bag holding a
+    symbolic link among its files is refused; ``output`` follows rotor_monitor.outputs' rules
+    (not the bag, nor a parent of it or inside it, not the working folder, not a link, not an
+    existing non-empty folder) and is built in a fresh sibling folder moved into place at the end.
     """
     bag = Path(bag)
     if not bag.is_dir():
         raise BagError(f"{bag} is not a bag directory")
+    links = _planted_links(bag)
+    if links:
+        link = bag / links[0]
+        raise BagError(f"refusing to repair {bag}: {link} is a symbolic link (to {os.readlink(link)}), "
+                       "and a repair never reads or writes through one")  # fmt: skip
     files = bag_files(bag)
     if not files:
         raise BagError(f"{bag} holds no .mcap files: nothing to repair")
-    if output is not None:
-        output = Path(output)
-        if output.exists():
-            raise BagError(f"{output} exists: refusing to overwrite (choose a new directory)")
-        output.mkdir(parents=True)
+    if output is None:
+        return _repair_into(bag, None, keep_torn)
+    output = Path(output)
+    check_replaceable(output, BAG, [bag], overwrite=False, error=BagError, overwrite_hint="")
+    try:
+        tmp: Path | None = make_sibling_dir(output, "repairing")
+    except OSError as exc:
+        raise BagError(f"cannot write into {output.parent}: {exc.strerror or exc}") from None
+    try:
+        assert tmp is not None
+        report = _repair_into(bag, tmp, keep_torn)
+        check_replaceable(output, BAG, [bag], overwrite=False, error=BagError, overwrite_hint="")
+        tmp.chmod(0o755)  # mkdtemp makes it private; a bag is for reading
+        swap_into(tmp, output)
+        tmp = None
+    except OSError as exc:
+        raise BagError(f"cannot write the repaired bag into {output}: {exc.strerror or exc}") from None
+    finally:
+        remove_tree(tmp)
+    return replace(report, bag=output)
+
+
+def _repair_into(bag: Path, output: Path | None, keep_torn: bool) -> RepairReport:
+    """repair_bag's work: in place (output None) or into the fresh folder ``output``."""
+    try:
+        return _repair_files(bag, bag_files(bag), output, keep_torn)
+    except OSError as exc:
+        raise BagError(f"cannot repair {bag}: {exc.strerror or exc}") from None
+
+
+def _repair_files(bag: Path, files: list[Path], output: Path | None, keep_torn: bool) -> RepairReport:
     old_meta = read_metadata(bag) or {}
     custom = old_meta.get("custom_data") if isinstance(old_meta.get("custom_data"), dict) else None
     results: list[FileRepair] = []
@@ -329,7 +373,9 @@ def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True)
         topic_names = {cid: ch.topic for cid, ch in scan.channels.items()}
         if scan.complete and _summary_agrees(path, scan):
             if output is not None:
-                shutil.copy2(path, target)
+                with open(path, "rb") as source, create_new_file(target) as copy:
+                    shutil.copyfileobj(source, copy)
+                shutil.copystat(path, target)
             action = "intact"
         elif scan.messages == 0 and not scan.channels:
             results.append(FileRepair(path.name, "unreadable", 0, scan.size_bytes - scan.good_bytes, scan.error))
@@ -341,7 +387,7 @@ def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True)
         else:
             tmp = target.with_name(target.name + ".repairing")
             with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+                tmp.unlink()  # a leftover of an interrupted repair (a link there was refused above)
             _rewrite(records, tmp, scan.compression)
             if output is None:
                 if keep_torn:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
-import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -30,6 +28,7 @@ from rotor_monitor.config import Config, load_config, parse_recorded_config_text
 from rotor_monitor.engine.diagnostics import SessionDiagnostics
 from rotor_monitor.errors import RotorMonitorError
 from rotor_monitor.numerics import Numerics
+from rotor_monitor.outputs import BAG, check_replaceable, make_sibling_dir, remove_tree, swap_into, write_new_text
 from rotor_monitor.recording.bagmeta import normalize_qos_yaml, read_metadata
 from rotor_monitor.recording.reader import open_reader, read_session_info
 from rotor_monitor.recording.repair import BagError, bag_files
@@ -499,10 +498,8 @@ def replay(
     bag = Path(bag)
     if output is not None:
         output = Path(output)
-        if output.resolve() == bag.resolve():
-            raise ReplayError("the output must not be the input bag")
-        if os.path.lexists(output) and not overwrite:
-            raise ReplayError(f"{output} exists: refusing to overwrite it (give --overwrite, or another -o)")
+        inputs = [bag] if config_path is None else [bag, Path(config_path)]
+        check_replaceable(output, BAG, inputs, overwrite=overwrite, error=ReplayError)
     if rate is not None and not (rate > 0 and math.isfinite(rate)):
         raise ReplayError(f"--rate must be a positive number, not {rate}")
     if publish and rate is None:
@@ -634,9 +631,10 @@ def _run(
     recorder: SessionRecorder | None = None
     tmp_dir: Path | None = None  # the partial output's parent: .NAME.partial-PID/NAME/ becomes NAME/ at the end
     if output is not None:
-        tmp_dir = output.with_name(f".{output.name}.partial-{os.getpid()}")
-        if tmp_dir.exists():
-            shutil.rmtree(tmp_dir)
+        try:
+            tmp_dir = make_sibling_dir(output, "partial")  # fresh and private: nothing planted in it
+        except OSError as exc:
+            raise ReplayError(f"cannot write into {output.parent}: {exc.strerror or exc}") from None
         # Recorded under its final name (files NAME_0.mcap, session NAME), so finishing is one rename.
         # No crash-safety flushes: a partial output is discarded anyway; full chunks, one metadata.yaml.
         recorder = SessionRecorder(
@@ -786,19 +784,19 @@ def _run(
             if not status.ok:
                 raise ReplayError(f"writing the output failed: {status.message}")
             assert output is not None and tmp_dir is not None
-            (status.path / SUMMARY_FILE).write_text(summary.text() + "\n", encoding="utf-8")
-            if os.path.lexists(output):
-                if not overwrite:
-                    raise ReplayError(f"{output} appeared meanwhile: refusing to overwrite it")
-                shutil.rmtree(output) if output.is_dir() else output.unlink()
-            os.replace(status.path, output)
-            tmp_dir.rmdir()
+            try:
+                write_new_text(status.path / SUMMARY_FILE, summary.text() + "\n")
+                # Again just before the swap: whatever appeared at output meanwhile is judged by the same rules.
+                check_replaceable(output, BAG, [bag], overwrite=overwrite, error=ReplayError)
+                swap_into(status.path, output)
+                tmp_dir.rmdir()
+            except OSError as exc:
+                raise ReplayError(f"cannot write the output into {output}: {exc.strerror or exc}") from None
             tmp_dir = None
     finally:
         if recorder is not None:
             recorder.close()
-        if tmp_dir is not None:
-            shutil.rmtree(tmp_dir, ignore_errors=True)
+        remove_tree(tmp_dir)
         if publisher is not None:
             publisher.close()
         summary.wall_s = time.monotonic() - wall_start

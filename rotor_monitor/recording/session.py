@@ -27,6 +27,7 @@ from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
 from rotor_monitor import numerics
+from rotor_monitor.outputs import create_new_file
 from rotor_monitor.recording.bagmeta import (
     FileInfo,
     TopicInfo,
@@ -340,7 +341,7 @@ class SessionRecorder:
 
     def _open_file(self) -> None:
         path = self.path / f"{self.name}_{len(self._files)}.mcap"
-        stream = open(path, "xb")  # noqa: SIM115 - owned by _File, closed on finish/fail
+        stream = create_new_file(path)  # never through a planted link; owned by _File, closed on finish/fail
         writer = McapWriter(
             stream,
             chunk_size=self.chunk_size_bytes,
