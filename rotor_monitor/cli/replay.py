@@ -35,7 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--config", type=Path, default=None, help="rotor config to use instead of the recorded one")
     parser.add_argument("-o", "--output", type=Path, default=None, help="output bag directory (default BAG_replay)")
     parser.add_argument("--no-output", action="store_true", help="write no output bag (summary only)")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing output bag")
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing output bag, only if this project wrote it (rotor_monitor record in its "
+        "metadata.yaml, bag files only); never the input, a parent of it, the working folder or a link",
+    )
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument("--rate", type=_rate, default=None, metavar="X", help="play at X times the recorded pace")
     pace.add_argument("--fast", action="store_true", help="as fast as possible (default without --publish)")

@@ -20,7 +20,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("bag", type=Path, help="session bag directory")
     parser.add_argument("-o", "--output", type=Path, default=None, help="output folder (default: out/<bag name>)")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing non-empty output folder")
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing non-empty output folder, only if it is an earlier report (marker file "
+        ".rotor_monitor_report, report files only); never the bag, a parent of it, the working folder or a link",
+    )
     parser.set_defaults(func=run)
 
 

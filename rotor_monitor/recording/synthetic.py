@@ -128,10 +128,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--config", type=Path, default=default_config_path())
     parser.add_argument("--overwrite", action="store_true")
     args = parser.parse_args(argv)
-    if args.output.exists():
-        if not args.overwrite:
-            parser.error(f"{args.output} exists (give --overwrite)")
-        shutil.rmtree(args.output)
+    from rotor_monitor.outputs import BAG, OutputError, check_replaceable
+
+    try:  # the rules of report and replay: --overwrite replaces only a bag of this project
+        if check_replaceable(args.output, BAG, [args.config], overwrite=args.overwrite):
+            shutil.rmtree(args.output)
+    except OutputError as exc:
+        parser.error(str(exc))
     path = record_synthetic_session(
         args.output.parent,
         config_path=args.config,
