@@ -17,6 +17,7 @@ import numpy as np
 
 from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
 from rotor_monitor.physics.bearings import BearingSweep, sweep
+from rotor_monitor.physics.finite import require_finite
 
 KEYS = (
     "eccentricity_ratio",
@@ -54,16 +55,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def compute(config_path: str | None, speeds: np.ndarray | None) -> tuple[np.ndarray, list[BearingSweep], str]:
     """Sweeps of every bearing of the configured rotor, in config order."""
-    from rotor_monitor.physics.rotor import RotorModel
+    from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 
     cfg = load_config_arg(config_path)
     if speeds is None:
         low, high = cfg.analysis.speed_range_rad_s
         speeds = np.linspace(low, high, 30)
-    model = RotorModel.from_config(cfg.rotor)
-    loads = model.static_bearing_loads_n()
-    sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
+    with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
+        model = RotorModel.from_config(cfg.rotor)
+        loads = model.static_bearing_loads_n()
+        require_finite(loads, "the static bearing loads", STATIC_KEYS)
+        sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
+        for i, s in enumerate(sweeps):
+            check_sweep(s, f"rotor.bearings[{i}]")
     return np.asarray(speeds, dtype=float), sweeps, cfg.rotor.name
+
+
+#: The config keys behind the static loads (finite-element statics of shaft, discs and gravity).
+STATIC_KEYS = "rotor.gravity_m_s2, rotor.shaft, rotor.discs and the bearings' extra_static_load_n"
+#: The bearing keys behind a film's coefficients.
+BEARING_KEYS = "viscosity_pa_s, radial_clearance_m, journal_radius_m, length_m and porous_layers"
+
+
+def check_sweep(s: BearingSweep, where: str) -> None:
+    """Every shown number of a sweep finite (n/a points aside), else one error naming the key."""
+    keys = f"{where} ({BEARING_KEYS})"
+    require_finite(s.min_speed_rad_s, f"bearing at node {s.node}: lowest speed where the model holds", keys)
+    for p in s.points:
+        if p.coefficients is not None:
+            d = p.coefficients.as_dict()
+            for k in KEYS[2:10]:
+                require_finite(float(d[k]), f"bearing at node {s.node}: {k} at {p.speed_rad_s:g} rad/s", keys)
 
 
 def _number(value: float) -> float | None:

@@ -5,13 +5,16 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
+from rotor_monitor.cli.outfile import check_png_name, check_target, write_file
 from rotor_monitor.config import Config, default_config_path, load_config
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.text import printable
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -66,10 +69,7 @@ def write_output(text: str, output: str | None) -> None:
     if output is None:
         sys.stdout.write(text)
         return
-    try:
-        Path(output).write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise RotorMonitorError(f"cannot write {output}: {exc.strerror or exc}") from None
+    write_file(output, text.encode("utf-8"))  # a regular file only: no device, directory or symlink
 
 
 OUTPUT_FORMATS = ("table", "csv", "json", "png")
@@ -93,8 +93,12 @@ def emit(
         write_output(texts[fmt](), output)
         return
     out = output or default_png
-    try:
-        path = plot(out)
-    except OSError as exc:
-        raise RotorMonitorError(f"cannot write {out}: {exc.strerror or exc}") from None
-    print(f"wrote {path}", file=sys.stderr)
+    check_png_name(out)
+    check_target(out)
+    with tempfile.TemporaryDirectory(prefix="rotor-monitor-") as tmp:  # drawn aside, then put in place
+        try:
+            data = plot(str(Path(tmp) / "plot.png")).read_bytes()
+        except OSError as exc:
+            raise RotorMonitorError(f"cannot write {printable(out)}: {exc.strerror or exc}") from None
+    write_file(out, data)
+    print(f"wrote {printable(out)}", file=sys.stderr)

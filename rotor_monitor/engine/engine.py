@@ -34,6 +34,7 @@ from rotor_monitor.engine.state import (
 )
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
+from rotor_monitor.physics.finite import require_finite
 from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl, value_of
@@ -362,6 +363,11 @@ class MonitorEngine:
         with unsolvable_as_error(repr(config.source_path or config.rotor.name)):
             self.model = model if model is not None else RotorModel.from_config(config.rotor)
             self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
+            require_finite(
+                self.min_model_speed_rad_s,
+                "the lowest speed where the bearing models hold",
+                "the rotor.bearings' viscosity_pa_s, radial_clearance_m, length_m and porous_layers",
+            )
             orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
             speeds = np.linspace(low, high, config.analysis.campbell_points)
             self.campbell = campbell_mod.campbell(

@@ -18,6 +18,7 @@ included). The load reported is the force of the journal on the bearing, so grav
 
 from __future__ import annotations
 
+import warnings
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -43,7 +44,10 @@ def unsolvable_as_error(what: str) -> Iterator[None]:
     overflow warnings before it: LAPACK's refusal of the non-finite matrix is the error).
     """
     try:
-        with np.errstate(over="ignore", invalid="ignore"):
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            # numpy's and LAPACK's warnings would be lines of their own before the one error line
+            warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
             yield
     except RotorMonitorError:
         raise

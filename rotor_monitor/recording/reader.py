@@ -47,6 +47,8 @@ def describe_damage(bag: Path) -> str:
 def _check_bag_dir(bag: Path) -> None:
     if not bag.exists():
         raise BagError(f"{bag}: no such bag")
+    if not bag.is_dir() and not bag.is_file():
+        raise BagError(f"{bag} is not a bag: a rosbag2 bag is a directory with {METADATA_FILE}")
     if bag.is_file():
         if bag.suffix == ".mcap":
             raise BagError(f"{bag} is a single MCAP file: pass its bag directory (the one with {METADATA_FILE})")
@@ -60,12 +62,21 @@ def open_reader(bag: Path) -> AnyReader:
     """An opened rosbags AnyReader on ``bag``; a damaged bag raises BagError saying what is readable."""
     bag = Path(bag)
     _check_bag_dir(bag)
-    reader = AnyReader([bag])
+    try:
+        reader = AnyReader([bag])
+    except Exception as exc:  # e.g. a regular file that is no ROS 1 bag: "Unrecognized storage format"
+        reason = " ".join(str(exc).split())[:300]
+        raise BagError(f"{bag} is not a bag ({reason}): a rosbag2 bag is a directory with {METADATA_FILE}") from exc
     try:
         reader.open()
     except Exception as exc:
         with contextlib.suppress(Exception):
             reader.close()
+        if bag.is_file():
+            reason = " ".join(str(exc).split())[:300]
+            raise BagError(
+                f"{bag} is not a readable bag ({reason}): a rosbag2 bag is a directory with {METADATA_FILE}"
+            ) from exc
         detail = ""
         if bag.is_dir() and list(bag.glob("*.mcap")):
             with contextlib.suppress(Exception):
