@@ -21,6 +21,10 @@ MAX_CONFIG_BYTES = 1_000_000
 MAX_ELEMENTS = 500
 MAX_TABLE_POINTS = 10_000
 MAX_MONITOR_VALUE = 1e9  # any monitor threshold, time (s) or percentage
+MAX_CAMPBELL_POINTS = 20_000  # speeds of a Campbell grid (analysis.campbell_points, the CLI's --speeds)
+MAX_SPEED_RAD_S = 1e5  # top of analysis.speed_range_rad_s and of the CLI's --speeds
+MAX_ORDER = 100.0  # an excitation order (critical_speed_orders, watched_orders, the CLI's --orders)
+MAX_ORDERS = 50  # orders in analysis.critical_speed_orders (and the CLI's --orders)
 
 FILM_MODELS = ("double_layer_porous_short", "plain_short")
 BEARING_MODELS = (*FILM_MODELS, "linear", "table")
@@ -484,15 +488,20 @@ def _parse_analysis(ctx: _Ctx, data: object) -> AnalysisConfig:
     if len(rng_list) != 2:
         raise ctx.fail(f"{path}.speed_range_rad_s", rng, "a pair [low, high] of speeds (rad/s)")
     low = ctx.number(rng_list[0], f"{path}.speed_range_rad_s[0]", positive=True, unit="rad/s")
-    high = ctx.number(rng_list[1], f"{path}.speed_range_rad_s[1]", positive=True, unit="rad/s", upper=1e5)
+    high = ctx.number(rng_list[1], f"{path}.speed_range_rad_s[1]", positive=True, unit="rad/s", upper=MAX_SPEED_RAD_S)
     if high <= low:
         raise ctx.fail(f"{path}.speed_range_rad_s[1]", high, f"a speed above the low end {low:g} rad/s")
-    points = ctx.integer(data.get("campbell_points", default.campbell_points), f"{path}.campbell_points", 3, 20_000)
+    points = ctx.integer(
+        data.get("campbell_points", default.campbell_points), f"{path}.campbell_points", 3, MAX_CAMPBELL_POINTS
+    )
     orders_raw = ctx.sequence(
-        data.get("critical_speed_orders", list(default.critical_speed_orders)), f"{path}.critical_speed_orders", 1, 50
+        data.get("critical_speed_orders", list(default.critical_speed_orders)),
+        f"{path}.critical_speed_orders",
+        1,
+        MAX_ORDERS,
     )
     orders = tuple(
-        ctx.number(o, f"{path}.critical_speed_orders[{i}]", positive=True, upper=100.0)
+        ctx.number(o, f"{path}.critical_speed_orders[{i}]", positive=True, upper=MAX_ORDER)
         for i, o in enumerate(orders_raw)
     )
     return AnalysisConfig((low, high), points, orders)
@@ -506,10 +515,10 @@ def _parse_watched_orders(ctx: _Ctx, value: object, path: str) -> tuple[WatchedO
         if isinstance(item, Mapping):
             item = ctx.mapping(item, p)
             ctx.keys(item, p, ("order",), ("label",))
-            order = ctx.number(item["order"], f"{p}.order", positive=True, upper=100.0)
+            order = ctx.number(item["order"], f"{p}.order", positive=True, upper=MAX_ORDER)
             label = ctx.string(item.get("label", f"{order:g}x"), f"{p}.label")
         else:
-            order = ctx.number(item, p, positive=True, upper=100.0)
+            order = ctx.number(item, p, positive=True, upper=MAX_ORDER)
             label = {1.0: "1x unbalance", 2.0: "2x misalignment"}.get(order, f"{order:g}x")
         out.append(WatchedOrder(order, label))
     return tuple(out)

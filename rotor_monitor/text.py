@@ -20,3 +20,8 @@ def printable(text: object) -> str:
     """``text`` as a string with every control character escaped (``\\n``, ``\\x1b``, ``\\x00``)."""
     s = str(text)
     return _CONTROL.sub(_escape, s) if _CONTROL.search(s) else s
+
+
+def printable_lines(text: str) -> str:
+    """A multi-line text with each line made :func:`printable` (its own line breaks kept)."""
+    return "\n".join(printable(line) for line in text.split("\n"))

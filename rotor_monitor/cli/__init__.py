@@ -9,6 +9,7 @@ from collections.abc import Sequence
 
 from rotor_monitor import __version__
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.text import printable
 
 # Each module rotor_monitor.cli.<name> defines register(subparsers) that adds its parser and sets
 # ``func`` (args -> exit code). Listed in the order shown by --help.
@@ -62,7 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except RotorMonitorError as exc:
-        print(f"rotor-monitor {args.command}: error: {exc}", file=sys.stderr)
+        print(f"rotor-monitor {args.command}: error: {printable(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rotor_monitor.text import printable, printable_lines
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("bag", help="repair or inspect a recorded bag")
@@ -33,7 +35,7 @@ def run_repair(args: argparse.Namespace) -> int:
     from rotor_monitor.recording.repair import repair_bag
 
     report = repair_bag(args.bag, output=args.output, keep_torn=not args.no_backup)
-    print(report.summary())
+    print(printable_lines(report.summary()))
     return 0
 
 
@@ -43,17 +45,17 @@ def run_info(args: argparse.Namespace) -> int:
     reader = open_reader(args.bag)
     try:
         duration_s = (reader.end_time - reader.start_time) / 1e9 if reader.message_count else 0.0
-        print(f"bag:      {args.bag}")
+        print(f"bag:      {printable(args.bag)}")
         print(f"messages: {reader.message_count} over {duration_s:.3f} s")
         for conn in sorted(reader.connections, key=lambda c: c.topic):
-            print(f"  {conn.topic:32s} {conn.msgtype:42s} {conn.msgcount}")
+            print(f"  {printable(conn.topic):32s} {printable(conn.msgtype):42s} {conn.msgcount}")
     finally:
         reader.close()
     info = read_session_info(args.bag)
     if info.config_text is not None:
-        print(f"config:   recorded ({len(info.config_text)} bytes, sha256 {info.config_sha256[:12]})")
+        print(f"config:   recorded ({len(info.config_text)} bytes, sha256 {printable(info.config_sha256[:12])})")
     else:
         print("config:   not recorded (replay needs --config)")
     if info.software_version:
-        print(f"software: rotor_monitor {info.software_version}")
+        print(f"software: rotor_monitor {printable(info.software_version)}")
     return 0

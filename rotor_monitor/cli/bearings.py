@@ -18,6 +18,7 @@ import numpy as np
 from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
 from rotor_monitor.physics.bearings import BearingSweep, sweep
 from rotor_monitor.physics.finite import require_finite
+from rotor_monitor.text import printable
 
 KEYS = (
     "eccentricity_ratio",
@@ -130,7 +131,7 @@ def to_csv(sweeps: list[BearingSweep]) -> str:
             else:
                 d = p.coefficients.as_dict()
                 values = ["" if not math.isfinite(float(d[k])) else repr(float(d[k])) for k in KEYS]
-            writer.writerow([s.node, s.model, repr(p.speed_rad_s), *values, p.note])
+            writer.writerow([s.node, printable(s.model), repr(p.speed_rad_s), *values, printable(p.note)])
     return buf.getvalue()
 
 
@@ -138,7 +139,10 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
     headers = ("speed", "ecc", "attitude", "kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
     units = ("rad/s", "-", "rad", "N/m", "N/m", "N/m", "N/m", "N s/m", "N s/m", "N s/m", "N s/m")
     widths = (9, 7, 8, 11, 11, 11, 11, 11, 11, 11, 11)
-    lines = [f"rotor {name}: bearing coefficients (film force on the journal f = -K q - C q_dot, fixed x, y frame)"]
+    lines = [
+        f"rotor {printable(name)}: bearing coefficients "
+        "(film force on the journal f = -K q - C q_dot, fixed x, y frame)"
+    ]
     for s in sweeps:
         wx, wy = s.static_load_n
         lines.append("")
@@ -153,7 +157,7 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
             cells = [f"{p.speed_rad_s:.4g}"]
             if p.coefficients is None:
                 cells += ["n/a"] * (len(headers) - 1)
-                notes.append(f"  n/a at {p.speed_rad_s:g} rad/s: {p.note}")
+                notes.append(f"  n/a at {p.speed_rad_s:g} rad/s: {printable(p.note)}")
             else:
                 d = p.coefficients.as_dict()
                 for key in ("eccentricity_ratio", "attitude_angle_rad"):

@@ -25,7 +25,9 @@ from rotor_monitor.cli.common import (
     parse_orders,
     parse_speeds,
 )
+from rotor_monitor.cli.progress import counted
 from rotor_monitor.physics.campbell import CampbellResult, campbell
+from rotor_monitor.text import printable
 
 DEFAULT_PNG = "campbell.png"
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
@@ -70,7 +72,11 @@ def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[fl
         orders = cfg.analysis.critical_speed_orders
     with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
         model = RotorModel.from_config(cfg.rotor)
-        result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=model.iter_solve)
+
+        def solve_many(grid: np.ndarray):
+            return counted(model.iter_solve(grid), int(grid.size), "campbell: speeds solved")
+
+        result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=solve_many)
     return result, cfg
 
 
@@ -183,7 +189,7 @@ def to_csv(result: CampbellResult) -> str:
 
     for speed, sol in zip(result.speeds_rad_s.tolist(), result.solutions):
         if sol is None:
-            writer.writerow([repr(speed), "", "", "", "", "", "", "", f"skipped: {skipped.get(speed, '')}"])
+            writer.writerow([repr(speed), "", "", "", "", "", "", "", f"skipped: {printable(skipped.get(speed, ''))}"])
             continue
         for m in sol.modes:
             writer.writerow(
@@ -213,7 +219,7 @@ def to_table(result: CampbellResult, name: str = "") -> str:
     speeds = result.speeds_rad_s
     orders = ", ".join(f"{o:g}x" for o in result.orders)
     lines = [
-        f"rotor {name}: Campbell diagram, {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} rad/s, "
+        f"rotor {printable(name)}: Campbell diagram, {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} rad/s, "
         f"{len(result.branches)} tracked branches, orders {orders}",
         "",
         "critical speeds (branch whirl frequency = order x spin speed, root-found on the model):",
@@ -267,7 +273,8 @@ def to_table(result: CampbellResult, name: str = "") -> str:
         lo, hi = result.skipped[0].speed_rad_s, result.skipped[-1].speed_rad_s
         where = f"at {lo:g} rad/s" if len(result.skipped) == 1 else f"between {lo:g} and {hi:g} rad/s"
         lines.append(
-            f"{len(result.skipped)} speed(s) skipped {where}, model not applicable: {result.skipped[0].reason}"
+            f"{len(result.skipped)} speed(s) skipped {where}, "
+            f"model not applicable: {printable(result.skipped[0].reason)}"
         )
     return "\n".join(lines) + "\n"
 

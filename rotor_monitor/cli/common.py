@@ -12,7 +12,15 @@ from pathlib import Path
 import numpy as np
 
 from rotor_monitor.cli.outfile import check_png_name, check_target, write_file
-from rotor_monitor.config import Config, default_config_path, load_config
+from rotor_monitor.config import (
+    MAX_CAMPBELL_POINTS,
+    MAX_ORDER,
+    MAX_ORDERS,
+    MAX_SPEED_RAD_S,
+    Config,
+    default_config_path,
+    load_config,
+)
 from rotor_monitor.errors import RotorMonitorError
 from rotor_monitor.text import printable
 
@@ -27,6 +35,10 @@ def parse_speeds(text: str) -> np.ndarray:
             low, high, count = float(parts[0]), float(parts[1]), int(parts[2])
             if count < 1 or not (math.isfinite(low) and math.isfinite(high)) or (count > 1 and high <= low):
                 raise ValueError
+            if count > MAX_CAMPBELL_POINTS:
+                raise argparse.ArgumentTypeError(
+                    f"invalid speeds {text!r}: at most {MAX_CAMPBELL_POINTS} speeds (as analysis.campbell_points)"
+                )
             speeds = np.linspace(low, high, count)
         else:
             speeds = np.array([float(p) for p in text.split(",") if p.strip()])
@@ -38,6 +50,14 @@ def parse_speeds(text: str) -> np.ndarray:
         ) from None
     if np.any(speeds < 0):
         raise argparse.ArgumentTypeError(f"invalid speeds {text!r}: speeds must be >= 0 rad/s")
+    if speeds.size > MAX_CAMPBELL_POINTS:
+        raise argparse.ArgumentTypeError(
+            f"invalid speeds {text[:40]!r}...: at most {MAX_CAMPBELL_POINTS} speeds (as analysis.campbell_points)"
+        )
+    if np.any(speeds > MAX_SPEED_RAD_S):
+        raise argparse.ArgumentTypeError(
+            f"invalid speeds {text!r}: speeds must be <= {MAX_SPEED_RAD_S:g} rad/s (as analysis.speed_range_rad_s)"
+        )
     return speeds
 
 
@@ -48,6 +68,11 @@ def parse_orders(text: str) -> tuple[float, ...]:
             raise ValueError
     except ValueError:
         raise argparse.ArgumentTypeError(f"invalid orders {text!r}: use a comma list of positive numbers") from None
+    if len(orders) > MAX_ORDERS or max(orders) > MAX_ORDER:
+        raise argparse.ArgumentTypeError(
+            f"invalid orders {text!r}: at most {MAX_ORDERS} orders, each <= {MAX_ORDER:g} "
+            "(as analysis.critical_speed_orders)"
+        )
     return orders
 
 

@@ -10,6 +10,7 @@ import time
 import yaml
 
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.text import printable
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -68,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
                 break
             if time.monotonic() > deadline:
                 what = "no publisher" if type_name else "topic not found, no type known (give --type)"
-                print(f"rotor-monitor echo: {topic}: {what} within {args.timeout_s:g} s", file=sys.stderr)
+                print(f"rotor-monitor echo: {printable(topic)}: {what} within {args.timeout_s:g} s", file=sys.stderr)
                 return 1
             time.sleep(0.05)
         try:
@@ -94,8 +95,11 @@ def run(args: argparse.Namespace) -> int:
                 rclpy.spin_once(node, timeout_sec=0.1)
                 if time.monotonic() > deadline:
                     if count or not received:
-                        print(f"rotor-monitor echo: {topic}: {received} of {count or 'any'} messages "
-                              f"within {args.timeout_s:g} s", file=sys.stderr)
+                        print(
+                            f"rotor-monitor echo: {printable(topic)}: {received} of {count or 'any'} messages "
+                            f"within {args.timeout_s:g} s",
+                            file=sys.stderr,
+                        )
                         return 1
                     return 0
         except (KeyboardInterrupt, ExternalShutdownException):

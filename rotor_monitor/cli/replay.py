@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.text import printable, printable_lines
 
 
 def _rate(text: str) -> float:
@@ -123,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         progress=args.progress,
     )
     if not args.quiet:
-        print(summary.text())
+        print(printable_lines(summary.text()))
         print(f"replayed {summary.samples} samples in {summary.wall_s:.2f} s "
               f"({summary.samples / max(summary.wall_s, 1e-9):,.0f} samples/s)")  # fmt: skip
     if args.verify:
@@ -131,9 +132,9 @@ def run(args: argparse.Namespace) -> int:
             raise RotorMonitorError("--verify needs an output bag (drop --no-output)")
         comparisons = compare_with_recorded(args.bag, output)
         for line in verify_promise(args.bag, output).text().splitlines():
-            print(f"verify: {line}")
+            print(f"verify: {printable(line)}")
         for comparison in comparisons.values():
-            print(f"verify {comparison.text()}")
+            print(f"verify {printable_lines(comparison.text())}")
         if not all(c.ok for c in comparisons.values()):
             print("rotor-monitor replay: replay differs from the recording", file=sys.stderr)
             return 1

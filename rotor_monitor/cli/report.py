@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from rotor_monitor.text import printable
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -31,12 +33,12 @@ def run(args: argparse.Namespace) -> int:
     report = make_report(args.bag, out, overwrite=args.overwrite)
     session = report.session
     print(
-        f"report of {session.session}: {session.samples} samples over {session.duration_s:.1f} s, "
+        f"report of {printable(session.session)}: {session.samples} samples over {session.duration_s:.1f} s, "
         f"{len(session.alerts)} alert messages"
     )
     for warning in session.warnings:
-        print(f"note: {warning}")
+        print(f"note: {printable(warning)}")
     for path in report.figures:
-        print(f"figure: {path}")
-    print(f"report: {report.html}")
+        print(f"figure: {printable(path)}")
+    print(f"report: {printable(report.html)}")
     return 0

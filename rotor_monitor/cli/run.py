@@ -8,6 +8,7 @@ import re
 import sys
 
 from rotor_monitor.errors import RotorMonitorError
+from rotor_monitor.text import printable
 
 EXECUTORS = ("fast", "single", "multi")  # rclpy.experimental.EventsExecutor (7.1.6) ignores SIGINT here
 _NAMESPACE = re.compile(r"^/?[A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*$")
@@ -132,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
                         raise
         return 0
     except RotorMonitorError as exc:
-        print(f"rotor-monitor run: error: {exc}", file=sys.stderr)
+        print(f"rotor-monitor run: error: {printable(exc)}", file=sys.stderr)
         return 2
     finally:
         for node in nodes:
