@@ -154,6 +154,7 @@ def to_dict(result: CampbellResult, name: str = "") -> dict[str, object]:
         ],
         "instability_onset_rad_s": result.instability_onset_rad_s,
         "unstable_at_start": result.unstable_at_start,
+        "unstable_ranges_rad_s": [[a, b] for a, b in result.unstable_ranges_rad_s],
         "skipped": [{"speed_rad_s": s.speed_rad_s, "reason": s.reason} for s in result.skipped],
     }
 
@@ -264,8 +265,18 @@ def to_table(result: CampbellResult, name: str = "") -> str:
             f"onset of instability at {onset:.3f} rad/s "
             f"({onset * RPM_PER_RAD_S:.1f} rpm, {onset * HZ_PER_RAD_S:.3f} Hz)"
         )
+    ranges = result.unstable_ranges_rad_s
+    if ranges and (len(ranges) > 1 or ranges[0][1] is not None):
+        shown = [
+            f"{a:.3f}-{speeds[-1]:g} (top speed)" if b is None else f"{a:.3f}-{b:.3f}" if b > a else f"{a:.3f}"
+            for a, b in ranges
+        ]
+        lines.append(f"unstable over {', '.join(shown)} rad/s")
+        last = ranges[-1][1]
+        if last is not None:
+            lines.append(f"stable from {last:.3f} rad/s to the top speed {speeds[-1]:g} rad/s")
     for c in result.stability_crossings:
-        kind = "becomes unstable" if c.destabilizing else "becomes stable again"
+        kind = "becomes unstable" if c.destabilizing else "becomes stable"
         lines.append(
             f"  branch {c.branch} ({c.whirl.value}, {c.frequency_rad_s:.2f} rad/s) {kind} at {c.speed_rad_s:.3f} rad/s"
         )

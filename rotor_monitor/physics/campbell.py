@@ -104,6 +104,8 @@ class CampbellResult:
     instability_onset_rad_s: float | None  # lowest speed with an unstable mode (None: stable throughout)
     unstable_at_start: bool  # a mode is already unstable at the lowest valid speed
     skipped: tuple[SkippedSpeed, ...]
+    # Speed ranges where some mode is unstable: (from, to), to None when it lasts to the top speed.
+    unstable_ranges_rad_s: tuple[tuple[float, float | None], ...] = ()
     # For assign_branches: per grid speed, branch id and conjugated unit displacement shape per mode.
     grid_branch_ids: tuple[np.ndarray, ...] = field(repr=False, default=())
     grid_shapes_conj: tuple[np.ndarray, ...] = field(repr=False, default=())
@@ -569,18 +571,11 @@ def campbell(
     crossings = finder.stability_crossings()
 
     valid_idx = np.flatnonzero([s is not None for s in solutions])
-    unstable_at_start = False
-    onset: float | None = None
-    if valid_idx.size:
-        k0 = int(valid_idx[0])
-        unstable_at_start = (
-            bool(np.nanmax(lam_b[:, k0].real / np.abs(lam_b[:, k0])) > NEUTRAL_ZETA) if n_branch else False
-        )
-        if unstable_at_start:
-            onset = float(speeds[k0])
-        else:
-            ups = [c.speed_rad_s for c in crossings if c.destabilizing]
-            onset = min(ups) if ups else None
+    with np.errstate(invalid="ignore"):
+        unstable_grid = min_zeta < -NEUTRAL_ZETA  # NaN (skipped, no mode): not unstable
+    ranges = unstable_ranges(speeds, valid_idx, unstable_grid, crossings)
+    unstable_at_start = bool(valid_idx.size and unstable_grid[int(valid_idx[0])])
+    onset: float | None = ranges[0][0] if ranges else None
 
     return CampbellResult(
         speeds_rad_s=frozen_array(speeds),
@@ -595,10 +590,51 @@ def campbell(
         instability_onset_rad_s=onset,
         unstable_at_start=unstable_at_start,
         skipped=tuple(skipped),
+        unstable_ranges_rad_s=ranges,
         grid_branch_ids=tuple(_frozen_own(i, np.intp) for i in grid_ids),
         grid_shapes_conj=tuple(_frozen_own(s, complex) for s in grid_shapes),
         grid_eigenvalues=tuple(_frozen_own(v, complex) for v in grid_lam),
     )
+
+
+def unstable_ranges(
+    speeds: np.ndarray,
+    valid_idx: np.ndarray,
+    unstable_grid: np.ndarray,
+    crossings: Sequence[StabilityCrossing],
+) -> tuple[tuple[float, float | None], ...]:
+    """Speed ranges where the rotor (any mode) is unstable, from the grid and the root-found crossings.
+
+    The rotor's state at each solved grid speed decides; between two solved speeds where it changes,
+    the edge is the first destabilizing (stable to unstable) or the last stabilizing crossing in
+    that interval, else the grid speed itself. So a range always starts before it ends, a branch
+    that is unstable where it first appears counts (it has no crossing), and the verdict agrees with
+    every grid speed; per-branch crossings in between (one branch stabilizes while another is
+    still unstable) do not end a range.
+    """
+    out: list[tuple[float, float | None]] = []
+    start: float | None = None
+    prev: int | None = None
+    for k in valid_idx.tolist():
+        now = bool(unstable_grid[k])
+        was = bool(unstable_grid[prev]) if prev is not None else False
+        if prev is None:
+            if now:
+                start = float(speeds[k])
+        elif now and not was:
+            lo, hi = float(speeds[prev]), float(speeds[k])
+            ups = [c.speed_rad_s for c in crossings if c.destabilizing and lo < c.speed_rad_s <= hi]
+            start = min(ups) if ups else hi
+        elif was and not now:
+            lo, hi = float(speeds[prev]), float(speeds[k])
+            downs = [c.speed_rad_s for c in crossings if not c.destabilizing and lo <= c.speed_rad_s < hi]
+            assert start is not None
+            out.append((start, max(max(downs) if downs else lo, start)))
+            start = None
+        prev = k
+    if start is not None:
+        out.append((start, None))
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------- root-finding
