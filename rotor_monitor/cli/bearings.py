@@ -65,15 +65,12 @@ def compute(config_path: str | None, speeds: np.ndarray | None) -> tuple[np.ndar
     with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
         model = RotorModel.from_config(cfg.rotor)
         loads = model.static_bearing_loads_n()
-        require_finite(loads, "the static bearing loads", STATIC_KEYS)
         sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
         for i, s in enumerate(sweeps):
             check_sweep(s, f"rotor.bearings[{i}]")
     return np.asarray(speeds, dtype=float), sweeps, cfg.rotor.name
 
 
-#: The config keys behind the static loads (finite-element statics of shaft, discs and gravity).
-STATIC_KEYS = "rotor.gravity_m_s2, rotor.shaft, rotor.discs and the bearings' extra_static_load_n"
 #: The bearing keys behind a film's coefficients.
 BEARING_KEYS = "viscosity_pa_s, radial_clearance_m, journal_radius_m, length_m and porous_layers"
 

@@ -43,6 +43,12 @@ def run(args: argparse.Namespace) -> int:
     from rotor_monitor.demo import DemoOptions, reexec_in_namespace, run_demo
 
     scale = 0.3 if args.quick else args.duration_scale
+    if args.config is not None:
+        # A config the engine cannot build is refused here in one line, before any process starts.
+        from rotor_monitor.config import load_config
+        from rotor_monitor.engine.engine import MonitorEngine
+
+        MonitorEngine(load_config(args.config))
     if not args.no_namespace:
         argv = sys.argv[2:] if sys.argv[1:2] == ["demo"] else _argv_of(args)
         status = reexec_in_namespace([*argv, "--no-namespace"])

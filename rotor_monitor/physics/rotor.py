@@ -30,6 +30,7 @@ import scipy.linalg
 
 from rotor_monitor.errors import ConfigError, ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics.elements import DiscElement, ShaftElement
+from rotor_monitor.physics.finite import require_finite
 from rotor_monitor.physics.modal import ClassifiedStack, classify, classify_stack, solutions_of_stack
 from rotor_monitor.physics.types import BearingCoefficients, ModalSolution
 
@@ -59,6 +60,8 @@ def unsolvable_as_error(what: str) -> Iterator[None]:
 
 
 DOF_PER_NODE = 4
+#: The config keys behind the static bearing loads (finite-element statics of shaft, discs, gravity).
+STATIC_LOAD_KEYS = "rotor.gravity_m_s2, rotor.shaft, rotor.discs and the bearings' extra_static_load_n"
 #: Worker threads of :meth:`RotorModel.iter_solve` (stacked eig releases the GIL; 1 = serial).
 DEFAULT_THREADS = 2
 #: State matrices per stacked eig call in :meth:`RotorModel.iter_solve`.
@@ -188,6 +191,7 @@ class RotorModel:
         if extra_static_loads_n is not None:
             extra = np.asarray(extra_static_loads_n, dtype=float).reshape(nb, 2)
             loads = loads + extra
+        require_finite(loads, "the static bearing loads", STATIC_LOAD_KEYS)
         self._static_loads = _readonly(loads)
         self._static_rows = tuple(_readonly(loads[i].copy()) for i in range(nb))
 
