@@ -346,10 +346,11 @@ def _ranges_agree_with_grid(data: dict) -> None:
 
 def test_a_micrometre_shaft_element_gets_a_verdict_that_agrees_with_the_grid(work: Path, tmp_path: Path) -> None:
     cfg = config_with(tmp_path, ELEMENT, ELEMENT + "\n      - {length_m: 1.0e-6, outer_diameter_m: 0.05}")
-    proc = rotor_monitor("campbell", str(cfg), "--speeds", "10:300:30", "--format", "json", cwd=work, timeout=240)
+    grid = ["--speeds", "10:300:30", "--orders", "1"]
+    proc = rotor_monitor("campbell", str(cfg), *grid, "--format", "json", cwd=work, timeout=240)
     assert proc.returncode == 0, proc.stderr
     _ranges_agree_with_grid(json.loads(proc.stdout))
-    code, table, _ = in_process(["campbell", str(cfg), "--speeds", "10:300:30"])
+    code, table, _ = in_process(["campbell", str(cfg), *grid])
     assert code == 0
     assert "becomes stable again" not in table  # a branch unstable from the start never "became" unstable
     assert ("stable over the whole range" in table) == ("UNSTABLE" not in table and "onset" not in table)
