@@ -33,7 +33,7 @@ import yaml
 
 from rotor_monitor.cli import main as cli_main
 from rotor_monitor.config import default_config_path, safe_load
-from rotor_monitor.physics.campbell import StabilityCrossing, unstable_ranges
+from rotor_monitor.physics.campbell import StabilityCrossing
 from rotor_monitor.physics.types import Whirl
 
 pytestmark = pytest.mark.timeout(300)
@@ -361,6 +361,8 @@ def _crossing(speed: float, destabilizing: bool) -> StabilityCrossing:
 
 
 def test_unstable_ranges_count_a_branch_born_unstable_and_end_at_the_last_stabilizing_crossing() -> None:
+    from rotor_monitor.physics.campbell import unstable_ranges
+
     speeds = np.array([10.0, 20.0, 30.0, 40.0, 50.0, 60.0])
     valid = np.arange(6)
     # stable, stable, born unstable (no crossing), unstable, stable (two branches settle), stable
