@@ -7,6 +7,7 @@ Errors are :class:`BagError` with a message that says what was readable and what
 from __future__ import annotations
 
 import contextlib
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,6 +57,14 @@ def _check_bag_dir(bag: Path) -> None:
     if not (bag / METADATA_FILE).is_file():
         hint = " (an unfinished recording? run `rotor-monitor bag repair`)" if list(bag.glob("*.mcap")) else ""
         raise BagError(f"{bag} has no {METADATA_FILE}: not a rosbag2 bag{hint}")
+    for entry in sorted(bag.iterdir()):
+        # A FIFO (or a device) among the bag's files would block the reader forever, or never end.
+        try:
+            mode = entry.stat().st_mode
+        except OSError:
+            continue  # a dangling link: the reader says what is missing
+        if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+            raise BagError(f"{entry} in bag {bag} is not a regular file (a FIFO, socket or device): not read")
 
 
 def open_reader(bag: Path) -> AnyReader:

@@ -139,6 +139,19 @@ def test_directories_a_fifo_and_a_device_are_not_bags(work: Path) -> None:
     sentinels_intact(work)
 
 
+def test_a_fifo_inside_a_bag_is_never_opened(work: Path) -> None:
+    bag = work / "fifobag"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_bytes((SAMPLE_BAG / "metadata.yaml").read_bytes())
+    for mcap in SAMPLE_BAG.glob("*.mcap"):
+        os.mkfifo(bag / mcap.name)  # a reader opening it would wait forever for a writer
+    for command in (["bag", "info", "fifobag"], ["replay", "fifobag", "-o", "out"], ["report", "fifobag", "-o", "rep"]):
+        proc = rotor_monitor(*command, cwd=work, timeout=60)
+        refused(proc, command[0], "is not a regular file (a FIFO")
+    assert not (work / "out").exists() and not (work / "rep").exists()
+    sentinels_intact(work)
+
+
 # --------------------------------------------------------------------------- physics without a finite answer (4, 7)
 
 ELEMENT = "length_m: 0.3, outer_diameter_m: 0.05, count: 5}"
