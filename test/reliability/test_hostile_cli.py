@@ -459,7 +459,7 @@ def check_outcome(command: str, code: int, out: str, err: str, where: str) -> No
 @pytest.mark.parametrize("command", ["bearings", "campbell"])
 def test_float_limits_in_every_numeric_key(tmp_path: Path, command: str) -> None:
     cfg = tmp_path / "limits.yaml"
-    for path, value in sample(scaled(len(LEAVES) if command == "bearings" else len(LEAVES) // 2), seed=14):
+    for path, value in sample(scaled(2 * len(LEAVES) if command == "bearings" else len(LEAVES)), seed=14):
         cfg.write_text(with_value(path, value))
         argv = [command, str(cfg), "--speeds", "10:300:5" if command == "campbell" else "10:300:8"]
         code, out, err = in_process(argv)
@@ -469,7 +469,7 @@ def test_float_limits_in_every_numeric_key(tmp_path: Path, command: str) -> None
 
 def test_float_limits_through_replay(tmp_path: Path) -> None:
     cfg = tmp_path / "limits.yaml"
-    for i, (path, value) in enumerate(sample(scaled(3), seed=1414)):
+    for i, (path, value) in enumerate(sample(scaled(4), seed=1414)):
         cfg.write_text(with_value(path, value))
         out_bag = tmp_path / f"out{i}"
         code, out, err = in_process(["replay", str(SAMPLE_BAG), "--config", str(cfg), "-o", str(out_bag), "--quiet"])
