@@ -17,6 +17,8 @@ import numpy as np
 
 from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
 from rotor_monitor.physics.bearings import BearingSweep, sweep
+from rotor_monitor.physics.finite import require_finite
+from rotor_monitor.text import printable
 
 KEYS = (
     "eccentricity_ratio",
@@ -54,16 +56,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def compute(config_path: str | None, speeds: np.ndarray | None) -> tuple[np.ndarray, list[BearingSweep], str]:
     """Sweeps of every bearing of the configured rotor, in config order."""
-    from rotor_monitor.physics.rotor import RotorModel
+    from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 
     cfg = load_config_arg(config_path)
     if speeds is None:
         low, high = cfg.analysis.speed_range_rad_s
         speeds = np.linspace(low, high, 30)
-    model = RotorModel.from_config(cfg.rotor)
-    loads = model.static_bearing_loads_n()
-    sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
+    with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
+        model = RotorModel.from_config(cfg.rotor)
+        loads = model.static_bearing_loads_n()
+        sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
+        for i, s in enumerate(sweeps):
+            check_sweep(s, f"rotor.bearings[{i}]")
     return np.asarray(speeds, dtype=float), sweeps, cfg.rotor.name
+
+
+#: The bearing keys behind a film's coefficients.
+BEARING_KEYS = "viscosity_pa_s, radial_clearance_m, journal_radius_m, length_m and porous_layers"
+
+
+def check_sweep(s: BearingSweep, where: str) -> None:
+    """Every shown number of a sweep finite (n/a points aside), else one error naming the key."""
+    keys = f"{where} ({BEARING_KEYS})"
+    require_finite(s.min_speed_rad_s, f"bearing at node {s.node}: lowest speed where the model holds", keys)
+    for p in s.points:
+        if p.coefficients is not None:
+            d = p.coefficients.as_dict()
+            for k in KEYS[2:10]:
+                require_finite(float(d[k]), f"bearing at node {s.node}: {k} at {p.speed_rad_s:g} rad/s", keys)
 
 
 def _number(value: float) -> float | None:
@@ -108,7 +128,7 @@ def to_csv(sweeps: list[BearingSweep]) -> str:
             else:
                 d = p.coefficients.as_dict()
                 values = ["" if not math.isfinite(float(d[k])) else repr(float(d[k])) for k in KEYS]
-            writer.writerow([s.node, s.model, repr(p.speed_rad_s), *values, p.note])
+            writer.writerow([s.node, printable(s.model), repr(p.speed_rad_s), *values, printable(p.note)])
     return buf.getvalue()
 
 
@@ -116,7 +136,10 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
     headers = ("speed", "ecc", "attitude", "kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy")
     units = ("rad/s", "-", "rad", "N/m", "N/m", "N/m", "N/m", "N s/m", "N s/m", "N s/m", "N s/m")
     widths = (9, 7, 8, 11, 11, 11, 11, 11, 11, 11, 11)
-    lines = [f"rotor {name}: bearing coefficients (film force on the journal f = -K q - C q_dot, fixed x, y frame)"]
+    lines = [
+        f"rotor {printable(name)}: bearing coefficients "
+        "(film force on the journal f = -K q - C q_dot, fixed x, y frame)"
+    ]
     for s in sweeps:
         wx, wy = s.static_load_n
         lines.append("")
@@ -131,7 +154,7 @@ def to_table(sweeps: list[BearingSweep], name: str) -> str:
             cells = [f"{p.speed_rad_s:.4g}"]
             if p.coefficients is None:
                 cells += ["n/a"] * (len(headers) - 1)
-                notes.append(f"  n/a at {p.speed_rad_s:g} rad/s: {p.note}")
+                notes.append(f"  n/a at {p.speed_rad_s:g} rad/s: {printable(p.note)}")
             else:
                 d = p.coefficients.as_dict()
                 for key in ("eccentricity_ratio", "attitude_angle_rad"):

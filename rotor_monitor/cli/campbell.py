@@ -25,7 +25,9 @@ from rotor_monitor.cli.common import (
     parse_orders,
     parse_speeds,
 )
+from rotor_monitor.cli.progress import counted
 from rotor_monitor.physics.campbell import CampbellResult, campbell
+from rotor_monitor.text import printable
 
 DEFAULT_PNG = "campbell.png"
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
@@ -70,7 +72,11 @@ def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[fl
         orders = cfg.analysis.critical_speed_orders
     with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
         model = RotorModel.from_config(cfg.rotor)
-        result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=model.iter_solve)
+
+        def solve_many(grid: np.ndarray):
+            return counted(model.iter_solve(grid), int(grid.size), "campbell: speeds solved")
+
+        result = campbell(model.solve, speeds, orders, state_matrix=model.state_matrix, solve_many=solve_many)
     return result, cfg
 
 
@@ -148,6 +154,7 @@ def to_dict(result: CampbellResult, name: str = "") -> dict[str, object]:
         ],
         "instability_onset_rad_s": result.instability_onset_rad_s,
         "unstable_at_start": result.unstable_at_start,
+        "unstable_ranges_rad_s": [[a, b] for a, b in result.unstable_ranges_rad_s],
         "skipped": [{"speed_rad_s": s.speed_rad_s, "reason": s.reason} for s in result.skipped],
     }
 
@@ -183,7 +190,7 @@ def to_csv(result: CampbellResult) -> str:
 
     for speed, sol in zip(result.speeds_rad_s.tolist(), result.solutions):
         if sol is None:
-            writer.writerow([repr(speed), "", "", "", "", "", "", "", f"skipped: {skipped.get(speed, '')}"])
+            writer.writerow([repr(speed), "", "", "", "", "", "", "", f"skipped: {printable(skipped.get(speed, ''))}"])
             continue
         for m in sol.modes:
             writer.writerow(
@@ -213,7 +220,7 @@ def to_table(result: CampbellResult, name: str = "") -> str:
     speeds = result.speeds_rad_s
     orders = ", ".join(f"{o:g}x" for o in result.orders)
     lines = [
-        f"rotor {name}: Campbell diagram, {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} rad/s, "
+        f"rotor {printable(name)}: Campbell diagram, {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} rad/s, "
         f"{len(result.branches)} tracked branches, orders {orders}",
         "",
         "critical speeds (branch whirl frequency = order x spin speed, root-found on the model):",
@@ -258,8 +265,18 @@ def to_table(result: CampbellResult, name: str = "") -> str:
             f"onset of instability at {onset:.3f} rad/s "
             f"({onset * RPM_PER_RAD_S:.1f} rpm, {onset * HZ_PER_RAD_S:.3f} Hz)"
         )
+    ranges = result.unstable_ranges_rad_s
+    if ranges and (len(ranges) > 1 or ranges[0][1] is not None):
+        shown = [
+            f"{a:.3f}-{speeds[-1]:g} (top speed)" if b is None else f"{a:.3f}-{b:.3f}" if b > a else f"{a:.3f}"
+            for a, b in ranges
+        ]
+        lines.append(f"unstable over {', '.join(shown)} rad/s")
+        last = ranges[-1][1]
+        if last is not None:
+            lines.append(f"stable from {last:.3f} rad/s to the top speed {speeds[-1]:g} rad/s")
     for c in result.stability_crossings:
-        kind = "becomes unstable" if c.destabilizing else "becomes stable again"
+        kind = "becomes unstable" if c.destabilizing else "becomes stable"
         lines.append(
             f"  branch {c.branch} ({c.whirl.value}, {c.frequency_rad_s:.2f} rad/s) {kind} at {c.speed_rad_s:.3f} rad/s"
         )
@@ -267,7 +284,8 @@ def to_table(result: CampbellResult, name: str = "") -> str:
         lo, hi = result.skipped[0].speed_rad_s, result.skipped[-1].speed_rad_s
         where = f"at {lo:g} rad/s" if len(result.skipped) == 1 else f"between {lo:g} and {hi:g} rad/s"
         lines.append(
-            f"{len(result.skipped)} speed(s) skipped {where}, model not applicable: {result.skipped[0].reason}"
+            f"{len(result.skipped)} speed(s) skipped {where}, "
+            f"model not applicable: {printable(result.skipped[0].reason)}"
         )
     return "\n".join(lines) + "\n"
 

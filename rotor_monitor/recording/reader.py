@@ -7,6 +7,7 @@ Errors are :class:`BagError` with a message that says what was readable and what
 from __future__ import annotations
 
 import contextlib
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,6 +48,8 @@ def describe_damage(bag: Path) -> str:
 def _check_bag_dir(bag: Path) -> None:
     if not bag.exists():
         raise BagError(f"{bag}: no such bag")
+    if not bag.is_dir() and not bag.is_file():
+        raise BagError(f"{bag} is not a bag: a rosbag2 bag is a directory with {METADATA_FILE}")
     if bag.is_file():
         if bag.suffix == ".mcap":
             raise BagError(f"{bag} is a single MCAP file: pass its bag directory (the one with {METADATA_FILE})")
@@ -54,18 +57,35 @@ def _check_bag_dir(bag: Path) -> None:
     if not (bag / METADATA_FILE).is_file():
         hint = " (an unfinished recording? run `rotor-monitor bag repair`)" if list(bag.glob("*.mcap")) else ""
         raise BagError(f"{bag} has no {METADATA_FILE}: not a rosbag2 bag{hint}")
+    for entry in sorted(bag.iterdir()):
+        # A FIFO (or a device) among the bag's files would block the reader forever, or never end.
+        try:
+            mode = entry.stat().st_mode
+        except OSError:
+            continue  # a dangling link: the reader says what is missing
+        if not (stat.S_ISREG(mode) or stat.S_ISDIR(mode)):
+            raise BagError(f"{entry} in bag {bag} is not a regular file (a FIFO, socket or device): not read")
 
 
 def open_reader(bag: Path) -> AnyReader:
     """An opened rosbags AnyReader on ``bag``; a damaged bag raises BagError saying what is readable."""
     bag = Path(bag)
     _check_bag_dir(bag)
-    reader = AnyReader([bag])
+    try:
+        reader = AnyReader([bag])
+    except Exception as exc:  # e.g. a regular file that is no ROS 1 bag: "Unrecognized storage format"
+        reason = " ".join(str(exc).split())[:300]
+        raise BagError(f"{bag} is not a bag ({reason}): a rosbag2 bag is a directory with {METADATA_FILE}") from exc
     try:
         reader.open()
     except Exception as exc:
         with contextlib.suppress(Exception):
             reader.close()
+        if bag.is_file():
+            reason = " ".join(str(exc).split())[:300]
+            raise BagError(
+                f"{bag} is not a readable bag ({reason}): a rosbag2 bag is a directory with {METADATA_FILE}"
+            ) from exc
         detail = ""
         if bag.is_dir() and list(bag.glob("*.mcap")):
             with contextlib.suppress(Exception):
