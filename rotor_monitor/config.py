@@ -16,6 +16,7 @@ from typing import Any, Union
 import yaml
 
 from rotor_monitor.errors import ConfigError
+from rotor_monitor.textfile import read_text_file
 
 MAX_CONFIG_BYTES = 1_000_000
 MAX_ELEMENTS = 500
@@ -187,8 +188,16 @@ class SafeLoader(yaml.SafeLoader):
     """PyYAML's safe loader that also reads ``2.0e11`` and ``25e-6`` as floats (as YAML 1.2 does).
 
     Plain PyYAML follows YAML 1.1, where an exponent needs a sign and a dot, so ``2.0e11`` would
-    silently become a string. No tag outside the YAML core schema is constructed.
+    silently become a string. No tag outside the YAML core schema is constructed. A key given twice
+    in one mapping, at any depth, is a ConfigError naming both lines (PyYAML keeps the last one
+    silently: a second ``analysis:`` section would replace the first whole).
     """
+
+    check_spellings = False  # _ConfigLoader: YAML 1.1 number spellings are errors too
+
+    def construct_document(self, node: yaml.Node) -> Any:
+        _check_nodes(self, node, self.check_spellings)
+        return super().construct_document(node)
 
 
 SafeLoader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
@@ -206,9 +215,111 @@ SafeLoader.add_implicit_resolver(
 )
 
 
+class _ConfigLoader(SafeLoader):
+    """The config file's loader: also refuses numbers whose YAML 1.1 reading is not their decimal one."""
+
+    check_spellings = True
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_INT_TAG = "tag:yaml.org,2002:int"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+_BOOL_TAG = "tag:yaml.org,2002:bool"
+_DECIMAL_INT = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
+_DECIMAL_FLOAT = re.compile(
+    r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"
+)
+# .inf and .nan keep their reading: every number key refuses them as "a finite number".
+
+
+def _key_of(loader: yaml.SafeLoader, node: yaml.Node) -> object:
+    """A mapping key's value for comparing keys ("a" and 'a' are one key), else its text."""
+    if not isinstance(node, yaml.ScalarNode):
+        return ("<node>", id(node))
+    constructor = loader.yaml_constructors.get(node.tag)
+    if node.tag in (_INT_TAG, _FLOAT_TAG, _BOOL_TAG, "tag:yaml.org,2002:str") and constructor:
+        try:
+            return (node.tag, constructor(loader, node))
+        except Exception:  # noqa: S110 - e.g. digits beyond Python's limit: compared by text
+            pass
+    return (node.tag, node.value)
+
+
+def _surprise(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> str | None:
+    """Why a plain scalar is not what it looks like (YAML 1.1's octal, base 60, ``yes``...), or None."""
+    text = node.value
+    if node.style is not None or node.tag not in (_INT_TAG, _FLOAT_TAG, _BOOL_TAG):
+        return None
+    if node.tag == _BOOL_TAG:
+        if text.lower() in ("true", "false"):
+            return None
+    elif (_DECIMAL_INT if node.tag == _INT_TAG else _DECIMAL_FLOAT).match(text):
+        return None
+    try:
+        value = loader.yaml_constructors[node.tag](loader, node)
+    except Exception:  # the constructor's own error comes later, with its own words
+        return None
+    if node.tag == _BOOL_TAG:
+        return f"no YAML 1.1 boolean; {text!r} would be read as {value!r} (write a number, or quote a text)"
+    digits = text.lstrip("+-")
+    if ":" in text:
+        why = f"sexagesimal (base 60) {value!r}"
+    elif digits[:2] in ("0x", "0X"):
+        why = f"hexadecimal {value!r}"
+    elif digits[:2] in ("0b", "0B"):
+        why = f"binary {value!r}"
+    elif "_" in text:
+        why = f"{value!r} (it skips the '_')"
+    elif node.tag == _INT_TAG and digits.startswith("0"):
+        why = f"octal {value!r}"
+    else:
+        why = repr(value)
+    return f"a decimal number; YAML 1.1 would read {text!r} as {why}"
+
+
+def _check_nodes(loader: yaml.SafeLoader, root: yaml.Node, spellings: bool) -> None:
+    """Duplicate keys at any depth (and, with ``spellings``, YAML 1.1 number surprises) as ConfigError.
+
+    Iterative, each node once (aliases share nodes: an alias bomb or a recursive alias is walked once).
+    """
+    stack: list[tuple[yaml.Node, str]] = [(root, "")]
+    seen: set[int] = set()
+    while stack:
+        node, path = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            lines: dict[object, int] = {}
+            for key_node, value_node in node.value:
+                if key_node.tag == _MERGE_TAG:
+                    continue
+                name = key_node.value if isinstance(key_node, yaml.ScalarNode) else "?"
+                child = f"{path}.{name}" if path else str(name)
+                key = _key_of(loader, key_node)
+                line = key_node.start_mark.line + 1
+                if key in lines:
+                    raise ConfigError(
+                        child, "<given twice>", f"each key once: duplicate key (lines {lines[key]} and {line})"
+                    )
+                lines[key] = line
+                stack.append((value_node, child))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((item, f"{path}[{i}]") for i, item in enumerate(node.value))
+        elif spellings and isinstance(node, yaml.ScalarNode):
+            why = _surprise(loader, node)
+            if why is not None:
+                raise ConfigError(path or "(top level)", node.value, why)
+
+
 def safe_load(text: str) -> Any:
-    """Load YAML text with :class:`SafeLoader` (no arbitrary object construction)."""
+    """Load YAML text with :class:`SafeLoader` (no arbitrary object construction, no duplicate keys)."""
     return yaml.load(text, Loader=SafeLoader)  # noqa: S506 - SafeLoader subclass
+
+
+def _load_config_yaml(text: str) -> Any:
+    """A config file's YAML: as :func:`safe_load`, and a number must be spelled as the decimal it is."""
+    return yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 - SafeLoader subclass
 
 
 # --------------------------------------------------------------------------- validation helpers
@@ -557,7 +668,9 @@ def parse_config_text(text: str, source: str = "<config>") -> Config:
     if len(text) > MAX_CONFIG_BYTES:
         raise ConfigError("(file)", f"<{len(text)} bytes>", f"a config of at most {MAX_CONFIG_BYTES} bytes", source)
     try:
-        data = safe_load(text)
+        data = _load_config_yaml(text)
+    except ConfigError as exc:  # a duplicate key or a YAML 1.1 number: with this file's name
+        raise ConfigError(exc.path, exc.value, exc.expected, source) from None
     except yaml.YAMLError as exc:
         detail = " ".join(str(exc).split())
         raise ConfigError("(file)", "<unparsable>", f"valid YAML ({detail})", source) from None
@@ -602,15 +715,8 @@ def parse_recorded_config_text(text: str, source: str = "<recorded config>") -> 
 def load_config(path: str | Path) -> Config:
     """Read and validate a config file."""
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise ConfigError("(file)", str(p), f"a readable file ({exc.strerror or exc})", str(p)) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ConfigError("(file)", str(p), "UTF-8 text", str(p)) from None
-    return parse_config_text(text, str(p))
+    # A regular file of at most MAX_CONFIG_BYTES only, checked before reading (a FIFO, /dev/zero, a huge file).
+    return parse_config_text(read_text_file(p, MAX_CONFIG_BYTES), str(p))
 
 
 def shipped_config_file(name: str) -> Path:

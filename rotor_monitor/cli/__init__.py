@@ -60,6 +60,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        if ros_args:  # rcl reads a params file itself: a FIFO would hang it, a huge file fill memory
+            from rotor_monitor.config import MAX_CONFIG_BYTES
+            from rotor_monitor.textfile import check_params_files
+
+            check_params_files(ros_args, MAX_CONFIG_BYTES)
         return int(args.func(args) or 0)
     except RotorMonitorError as exc:
         print(f"rotor-monitor {args.command}: error: {exc}", file=sys.stderr)

@@ -58,7 +58,14 @@ def add_config_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def load_config_arg(path: str | None) -> Config:
-    return load_config(path or default_config_path())
+    """The config at ``path`` (default: the packaged one); values far outside engineering ranges are
+    said on stderr, one warning line each (rotor_monitor.plausibility)."""
+    from rotor_monitor.plausibility import plausibility_warnings
+
+    config = load_config(path or default_config_path())
+    for line in plausibility_warnings(config):
+        print(line, file=sys.stderr)
+    return config
 
 
 def write_output(text: str, output: str | None) -> None:

@@ -40,8 +40,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from rotor_monitor.demo import DemoOptions, reexec_in_namespace, run_demo
+    import os
 
+    from rotor_monitor.cli.common import load_config_arg
+    from rotor_monitor.config import load_config
+    from rotor_monitor.demo import NS_ENV, DemoOptions, reexec_in_namespace, run_demo
+
+    if args.config is not None:  # a bad config refused before anything starts (warnings said once)
+        (load_config if os.environ.get(NS_ENV) == "1" else load_config_arg)(str(args.config))
     scale = 0.3 if args.quick else args.duration_scale
     if not args.no_namespace:
         argv = sys.argv[2:] if sys.argv[1:2] == ["demo"] else _argv_of(args)

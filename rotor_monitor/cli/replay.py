@@ -103,6 +103,10 @@ def run(args: argparse.Namespace) -> int:
     from rotor_monitor.recording.replay import compare_with_recorded, default_output, replay, verify_promise
 
     _under_the_recorded_kernel(args)
+    if args.config is not None:  # refused before the bag is read; warnings said once (after any re-run)
+        from rotor_monitor.cli.common import load_config_arg
+
+        load_config_arg(str(args.config))
 
     output = None if args.no_output else (args.output or default_output(args.bag))
     rate = None if args.fast else args.rate

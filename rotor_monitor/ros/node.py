@@ -267,6 +267,7 @@ class RotorMonitorNode(Node):
             "rotor_config", "", ParameterDescriptor(description=describe("rotor_config"), **dynamic)
         ).value
         config = load_rotor_config({"rotor_config": rotor_config})
+        self._warn_implausible(config)
         values: dict[str, Any] = {"rotor_config": rotor_config}
         for name, default in all_parameter_defaults(config).items():
             if name == "rotor_config":
@@ -274,6 +275,13 @@ class RotorMonitorNode(Node):
             descriptor = ParameterDescriptor(description=describe(name), read_only=name in READ_ONLY, **dynamic)
             values[name] = self._value(self.declare_parameter(name, default, descriptor))
         return values, config
+
+    def _warn_implausible(self, config: Any) -> None:
+        """Values of the rotor config far outside engineering ranges, one WARN line each."""
+        from rotor_monitor.plausibility import plausibility_warnings
+
+        for line in plausibility_warnings(config):
+            self.get_logger().warning(line)
 
     @staticmethod
     def _value(parameter: Parameter) -> Any:
@@ -619,6 +627,7 @@ class RotorMonitorNode(Node):
         try:
             config = load_rotor_config(values) if "rotor_config" in changed else None
             if config is not None:
+                self._warn_implausible(config)
                 # A new file: its monitor values replace the old file's unless set explicitly now.
                 from rotor_monitor.ros.params import monitor_parameter_defaults
 

@@ -386,6 +386,9 @@ def test_cli_campbell_of_an_unsolvable_rotor_is_one_line(tmp_path: Path, capsys)
         code = main(["campbell", str(path), "-o", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2, err
-    assert err.startswith("rotor-monitor campbell: error: the rotor model of ") and "cannot be solved" in err, err
-    assert len(err.strip().splitlines()) == 1
+    # The oil's viscosity is first said to be implausible (rotor_monitor.plausibility), then the one error line.
+    warned, *rest = err.strip().splitlines()
+    assert ": warning: rotor.bearings[0].viscosity_pa_s = 2e+298: far outside" in warned, err
+    assert len(rest) == 1, err
+    assert rest[0].startswith("rotor-monitor campbell: error: the rotor model of ") and "cannot be solved" in err, err
     assert not (tmp_path / "out").exists()
