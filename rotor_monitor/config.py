@@ -193,10 +193,12 @@ class SafeLoader(yaml.SafeLoader):
     silently: a second ``analysis:`` section would replace the first whole).
     """
 
+    check_duplicates = True
     check_spellings = False  # _ConfigLoader: YAML 1.1 number spellings are errors too
 
     def construct_document(self, node: yaml.Node) -> Any:
-        _check_nodes(self, node, self.check_spellings)
+        if self.check_duplicates or self.check_spellings:
+            _check_nodes(self, node, self.check_spellings)
         return super().construct_document(node)
 
 
@@ -219,6 +221,13 @@ class _ConfigLoader(SafeLoader):
     """The config file's loader: also refuses numbers whose YAML 1.1 reading is not their decimal one."""
 
     check_spellings = True
+
+
+class _RecordedLoader(SafeLoader):
+    """A recorded config's loader: as the node that recorded it read it (a node before these checks
+    kept a duplicate key's last value and read 010 as 8), so that its replay runs the same config."""
+
+    check_duplicates = False
 
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
@@ -663,12 +672,12 @@ def parse_config(data: object, source: str = "<config>", text: str = "") -> Conf
     return Config(**parsed, source_text=text, source_path=source)
 
 
-def parse_config_text(text: str, source: str = "<config>") -> Config:
-    """Parse YAML text with safe loading only."""
+def parse_config_text(text: str, source: str = "<config>", *, recorded: bool = False) -> Config:
+    """Parse YAML text with safe loading only; ``recorded``: a text a node recorded (see _RecordedLoader)."""
     if len(text) > MAX_CONFIG_BYTES:
         raise ConfigError("(file)", f"<{len(text)} bytes>", f"a config of at most {MAX_CONFIG_BYTES} bytes", source)
     try:
-        data = _load_config_yaml(text)
+        data = yaml.load(text, Loader=_RecordedLoader) if recorded else _load_config_yaml(text)  # noqa: S506
     except ConfigError as exc:  # a duplicate key or a YAML 1.1 number: with this file's name
         raise ConfigError(exc.path, exc.value, exc.expected, source) from None
     except yaml.YAMLError as exc:
@@ -694,7 +703,7 @@ OVERRIDES_MARK = "# ROS parameter overrides applied by rotor_monitor:"
 def parse_recorded_config_text(text: str, source: str = "<recorded config>") -> Config:
     """A recorded config: the file's text with the node's parameter overrides (the comment block
     after OVERRIDES_MARK) applied, i.e. the config the node's engine ran on."""
-    config = parse_config_text(text, source=source)
+    config = parse_config_text(text, source=source, recorded=True)
     if OVERRIDES_MARK not in text:
         return config
     block = text.split(OVERRIDES_MARK, 1)[1]
@@ -705,7 +714,7 @@ def parse_recorded_config_text(text: str, source: str = "<recorded config>") -> 
         return config
     if not isinstance(overrides, dict) or not isinstance(overrides.get("monitor"), dict):
         return config
-    data = safe_load(text)  # this module's loader (YAML 1.2 numbers such as 2.0e11)
+    data = yaml.load(text, Loader=_RecordedLoader)  # noqa: S506 - this module's loader (YAML 1.2 numbers such as 2.0e11)
     section = dict(data.get("monitor") or {})
     section.update(overrides["monitor"])
     data["monitor"] = section

@@ -622,3 +622,14 @@ def test_linear_and_table_bearings_are_checked_too() -> None:
         "b.yaml: warning: rotor.bearings[1].speed_rad_s[-1]",
         "b.yaml: warning: rotor.bearings[1].cxx_n_s_m[1]",
     ], warned
+
+
+def test_a_recorded_config_is_read_as_the_node_that_recorded_it_read_it() -> None:
+    """A bag recorded before these checks may carry a duplicate key or 010: its replay runs that config
+    (the last duplicate, 8), as the recording node did, instead of refusing the bag."""
+    from rotor_monitor.config import parse_recorded_config_text
+
+    text = DEFAULT_TEXT.replace("campbell_points: 59", "campbell_points: 010") + "analysis:\n  campbell_points: 011\n"
+    with pytest.raises(ConfigError):
+        parse_config_text(text)
+    assert parse_recorded_config_text(text).analysis.campbell_points == 9
