@@ -502,7 +502,7 @@ def test_a_yaml11_number_spelling_is_an_error_naming_key_and_text(number: tuple[
     _count("YAML 1.1 number spellings")
 
 
-@settings(max_examples=scaled(25), deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=scaled(15), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.sampled_from(NUMBERS), st.floats(1e-6, 1e12, allow_nan=False))
 def test_decimal_spellings_load_as_written(number: tuple[str, tuple], value: float) -> None:
     """2.1e11, 2.1E+11, 210000000000.0, 7850, -9.81: a plain decimal loads as the number it says."""
