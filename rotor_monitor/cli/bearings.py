@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
-from rotor_monitor.physics.bearings import BearingSweep, sweep
-from rotor_monitor.physics.finite import require_finite
+from rotor_monitor.physics.bearings import BearingSweep
+from rotor_monitor.physics.finite import finite_bearing_sweeps
 from rotor_monitor.text import printable
 
 KEYS = (
@@ -64,26 +64,8 @@ def compute(config_path: str | None, speeds: np.ndarray | None) -> tuple[np.ndar
         speeds = np.linspace(low, high, 30)
     with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
         model = RotorModel.from_config(cfg.rotor)
-        loads = model.static_bearing_loads_n()
-        sweeps = [sweep(b, loads[i], speeds) for i, b in enumerate(model.bearings)]
-        for i, s in enumerate(sweeps):
-            check_sweep(s, f"rotor.bearings[{i}]")
+        sweeps = finite_bearing_sweeps(model, speeds)
     return np.asarray(speeds, dtype=float), sweeps, cfg.rotor.name
-
-
-#: The bearing keys behind a film's coefficients.
-BEARING_KEYS = "viscosity_pa_s, radial_clearance_m, journal_radius_m, length_m and porous_layers"
-
-
-def check_sweep(s: BearingSweep, where: str) -> None:
-    """Every shown number of a sweep finite (n/a points aside), else one error naming the key."""
-    keys = f"{where} ({BEARING_KEYS})"
-    require_finite(s.min_speed_rad_s, f"bearing at node {s.node}: lowest speed where the model holds", keys)
-    for p in s.points:
-        if p.coefficients is not None:
-            d = p.coefficients.as_dict()
-            for k in KEYS[2:10]:
-                require_finite(float(d[k]), f"bearing at node {s.node}: {k} at {p.speed_rad_s:g} rad/s", keys)
 
 
 def _number(value: float) -> float | None:

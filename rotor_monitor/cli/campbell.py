@@ -61,6 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[float, ...] | None):
     """(result, config) for the configured rotor."""
+    from rotor_monitor.physics.finite import CHECK_SPEEDS, finite_bearing_sweeps
     from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 
     cfg = load_config_arg(config_path)
@@ -72,6 +73,7 @@ def compute(config_path: str | None, speeds: np.ndarray | None, orders: tuple[fl
         orders = cfg.analysis.critical_speed_orders
     with unsolvable_as_error(repr(cfg.source_path or cfg.rotor.name)):
         model = RotorModel.from_config(cfg.rotor)
+        finite_bearing_sweeps(model, np.linspace(speeds[0], speeds[-1], min(CHECK_SPEEDS, speeds.size)))
 
         def solve_many(grid: np.ndarray):
             return counted(model.iter_solve(grid), int(grid.size), "campbell: speeds solved")

@@ -23,6 +23,8 @@ import yaml
 from rotor_monitor.outputs import PlantedLinkError
 
 METADATA_FILE = "metadata.yaml"
+#: The largest metadata.yaml read (a bag of thousands of files has some 100 kB).
+MAX_METADATA_BYTES = 16_000_000
 ROSBAG2_VERSION = 9
 ROS_DISTRO = "jazzy"
 
@@ -292,11 +294,14 @@ def write_metadata(bag_dir: Path, text: str) -> None:
 
 def read_metadata(bag_dir: Path) -> dict | None:
     """The ``rosbag2_bagfile_information`` mapping of a bag directory, or None if absent/unreadable."""
+    from rotor_monitor.errors import ConfigError
+    from rotor_monitor.textfile import read_text_file
+
     path = Path(bag_dir) / METADATA_FILE
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_file(path, MAX_METADATA_BYTES)  # a regular file only: a FIFO there never blocks
         data = _safe_load(text)
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
+    except (ConfigError, OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, ValueError):  # hostile or torn
         return None
     if not isinstance(data, dict) or not isinstance(data.get("rosbag2_bagfile_information"), dict):
         return None

@@ -7,6 +7,7 @@ Errors are :class:`BagError` with a message that says what was readable and what
 from __future__ import annotations
 
 import contextlib
+import os
 import stat
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,7 +55,10 @@ def _check_bag_dir(bag: Path) -> None:
         if bag.suffix == ".mcap":
             raise BagError(f"{bag} is a single MCAP file: pass its bag directory (the one with {METADATA_FILE})")
         return  # a ROS 1 bag or similar: let rosbags decide
-    if not (bag / METADATA_FILE).is_file():
+    meta = bag / METADATA_FILE
+    if os.path.lexists(meta) and not meta.is_file():  # a FIFO there would block the reader for ever
+        raise BagError(f"{bag} is not a readable bag: its {METADATA_FILE} is not a regular file")
+    if not meta.is_file():
         hint = " (an unfinished recording? run `rotor-monitor bag repair`)" if list(bag.glob("*.mcap")) else ""
         raise BagError(f"{bag} has no {METADATA_FILE}: not a rosbag2 bag{hint}")
     for entry in sorted(bag.iterdir()):

@@ -309,6 +309,19 @@ def _planted_links(bag: Path) -> list[str]:
         )
 
 
+def _special_files(bag: Path) -> list[str]:
+    """Names in ``bag`` that repair reads, writes or renames and that are neither a regular file nor a
+    link (a FIFO, a device, a socket, a folder): a repair replaces none of them."""
+    with os.scandir(bag) as entries:
+        return sorted(
+            e.name
+            for e in entries
+            if not e.is_symlink()
+            and not e.is_file(follow_symlinks=False)
+            and (e.name.startswith(METADATA_FILE) or ".mcap" in e.name)
+        )
+
+
 def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True) -> RepairReport:
     """Repair ``bag`` in place (torn originals kept as ``*.mcap.torn``) or into ``output`` (a new dir).
 
@@ -325,6 +338,9 @@ def repair_bag(bag: Path, *, output: Path | None = None, keep_torn: bool = True)
         link = bag / links[0]
         raise BagError(f"refusing to repair {bag}: {link} is a symbolic link (to {os.readlink(link)}), "
                        "and a repair never reads or writes through one")  # fmt: skip
+    special = _special_files(bag)
+    if special:  # a FIFO would block the repair for ever; a device or socket is nobody's bag file
+        raise BagError(f"refusing to repair {bag}: {bag / special[0]} is not a regular file")
     files = bag_files(bag)
     if not files:
         raise BagError(f"{bag} holds no .mcap files: nothing to repair")

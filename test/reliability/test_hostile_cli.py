@@ -22,6 +22,7 @@ import os
 import pty
 import random
 import re
+import stat
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -66,11 +67,22 @@ def rotor_monitor(*args: str, cwd: Path, timeout: float = 120.0, **kwargs) -> su
     )
 
 
+def without_warnings(err: str) -> list[str]:
+    """stderr's lines but the plausibility warnings (rotor_monitor/plausibility.py), which may come
+    before the error: each names a key, its value and the range it is far outside of."""
+    lines = err.strip().splitlines()
+    for line in lines:
+        if ": warning: " in line:
+            assert " = " in line and "far outside" in line, line
+    return [line for line in lines if ": warning: " not in line]
+
+
 def refused(proc: subprocess.CompletedProcess, command: str, *fragments: str) -> str:
-    """Exit 2, stderr one line ``rotor-monitor <command>: error: ...`` holding every fragment."""
+    """Exit 2, stderr one line ``rotor-monitor <command>: error: ...`` holding every fragment (after
+    any plausibility warnings)."""
     assert "Traceback" not in proc.stderr, proc.stderr
     assert proc.returncode == 2, (proc.returncode, proc.stderr)
-    lines = proc.stderr.strip().splitlines()
+    lines = without_warnings(proc.stderr)
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith(f"rotor-monitor {command}: error: "), lines[0]
     for fragment in fragments:
@@ -152,6 +164,26 @@ def test_a_fifo_inside_a_bag_is_never_opened(work: Path) -> None:
     sentinels_intact(work)
 
 
+def test_a_fifo_as_metadata_yaml_is_never_opened_nor_replaced(work: Path) -> None:
+    """replay hung reading it (bagmeta.read_metadata), bag repair replaced it with a file of its own."""
+    bag = work / "fifometa"
+    bag.mkdir()
+    for mcap in SAMPLE_BAG.glob("*.mcap"):
+        (bag / mcap.name).write_bytes(mcap.read_bytes())
+    os.mkfifo(bag / "metadata.yaml")
+    commands = (["bag", "info", "fifometa"], ["replay", "fifometa", "-o", "out"], ["report", "fifometa", "-o", "rep"])
+    for command in commands:
+        proc = rotor_monitor(*command, cwd=work, timeout=60)
+        refused(proc, command[0], "metadata.yaml is not a regular file")
+    proc = rotor_monitor("bag", "repair", "fifometa", cwd=work, timeout=60)
+    refused(proc, "bag", "refusing to repair fifometa: fifometa/metadata.yaml is not a regular file")
+    assert stat.S_ISFIFO(os.lstat(bag / "metadata.yaml").st_mode)
+    mcaps = [m.name for m in SAMPLE_BAG.glob("*.mcap")]
+    assert sorted(p.name for p in bag.iterdir()) == sorted(["metadata.yaml", *mcaps])
+    assert not (work / "out").exists() and not (work / "rep").exists()
+    sentinels_intact(work)
+
+
 # --------------------------------------------------------------------------- physics without a finite answer (4, 7)
 
 ELEMENT = "length_m: 0.3, outer_diameter_m: 0.05, count: 5}"
@@ -180,12 +212,13 @@ def test_every_command_that_builds_the_model_refuses_it_alike(work: Path, tmp_pa
     old, new, _ = OVERFLOWING[case]
     cfg = config_with(tmp_path, old, new)
     message = refused(rotor_monitor("bearings", str(cfg), cwd=work), "bearings").split(": error: ")[1]
-    if case != "tiny_modulus":  # campbell's own words: LAPACK refuses the non-finite state matrix
-        message = "cannot be solved"
-    refused(rotor_monitor("campbell", str(cfg), "--speeds", "10:300:5", cwd=work), "campbell", message)
+    assert "no finite answer" in message or "static bearing loads = nan" in message, message
+    # the same words in every command (finite_bearing_sweeps, RotorModel's static loads)
+    again = refused(rotor_monitor("campbell", str(cfg), "--speeds", "10:300:5", cwd=work), "campbell")
+    assert again.split(": error: ")[1] == message
     out = tmp_path / "replayed"
     proc = rotor_monitor("replay", str(SAMPLE_BAG), "--config", str(cfg), "-o", str(out), cwd=work)
-    refused(proc, "replay", message)
+    assert refused(proc, "replay").split(": error: ")[1] == message
     assert not out.exists()
     sentinels_intact(work)
 
@@ -441,11 +474,11 @@ def in_process(argv: list[str]) -> tuple[int, str, str]:
 
 def check_outcome(command: str, code: int, out: str, err: str, where: str) -> None:
     if code == 2:
-        lines = err.strip().splitlines()
+        lines = without_warnings(err)
         assert len(lines) == 1 and lines[0].startswith(f"rotor-monitor {command}: error: "), (where, err)
         return
     assert code == 0, (where, code, err)
-    assert "Traceback" not in err and not err.strip(), (where, err)
+    assert "Traceback" not in err and not without_warnings(err), (where, err)
     assert not re.search(r"\bnan\b", out, re.IGNORECASE), (where, out[:2000])
     if command == "bearings":
         assert not re.search(r"\binf\b", out), (where, out[:2000])

@@ -390,5 +390,8 @@ def test_cli_campbell_of_an_unsolvable_rotor_is_one_line(tmp_path: Path, capsys)
     warned, *rest = err.strip().splitlines()
     assert ": warning: rotor.bearings[0].viscosity_pa_s = 2e+298: far outside" in warned, err
     assert len(rest) == 1, err
-    assert rest[0].startswith("rotor-monitor campbell: error: the rotor model of ") and "cannot be solved" in err, err
+    # the bearings' own check, before LAPACK would refuse the non-finite state matrix (the bearings
+    # command's words: rotor_monitor.physics.finite.finite_bearing_sweeps)
+    assert rest[0].startswith("rotor-monitor campbell: error: the physics gives no finite answer"), err
+    assert "check rotor.bearings[0] (viscosity_pa_s" in rest[0], err
     assert not (tmp_path / "out").exists()

@@ -35,6 +35,9 @@ FORBIDDEN_MODULES = {
 }  # fmt: skip
 UNSAFE_YAML = {"load", "load_all", "full_load", "full_load_all", "unsafe_load", "unsafe_load_all"}
 SAFE_LOADERS = {"SafeLoader", "CSafeLoader"}
+#: Loaders of the package's own, each a yaml.SafeLoader subclass (test_own_loaders_are_safe_loaders).
+OWN_SAFE_LOADERS = {"rotor_monitor.config": ("_ConfigLoader", "_RecordedLoader")}
+SAFE_LOADERS |= {name for names in OWN_SAFE_LOADERS.values() for name in names}
 SUBPROCESS_OK = {
     "demo.py",  # starts rotor-monitor run / simulate and unshare, argument lists only
     "engine/lookahead.py",  # starts its own worker module with sys.executable, stdin/stdout pipes only
@@ -112,6 +115,18 @@ def test_safe_loader_constructs_no_python_objects() -> None:
     assert issubclass(SafeLoader, yaml.SafeLoader)
     tags = set(SafeLoader.yaml_constructors) | set(SafeLoader.yaml_multi_constructors)
     assert not [t for t in tags if t and "python" in t]
+
+
+def test_own_loaders_are_safe_loaders() -> None:
+    import importlib
+
+    import yaml
+
+    for module, names in OWN_SAFE_LOADERS.items():
+        for name in names:
+            loader = getattr(importlib.import_module(module), name)
+            assert issubclass(loader, yaml.SafeLoader), f"{module}.{name}"
+            assert loader.yaml_constructors.get("tag:yaml.org,2002:python/object") is None
 
 
 def test_every_yaml_load_in_the_package_is_safe() -> None:
