@@ -171,11 +171,22 @@ def check_replaceable(
     return True
 
 
+def sibling_name(target: Path, made: str) -> Path:
+    """``made`` (a name tempfile made next to ``target``) spelled as ``target``'s sibling.
+
+    tempfile returns an absolute name, built from the working folder's path; ``target`` may be
+    relative. A rename between the two spellings failed with EXDEV in a process whose working
+    folder lies on another mount than its path names (a node started by ``nsenter --wd`` in a mount
+    namespace: every live recording lost its metadata.yaml), so both sides are spelled alike.
+    """
+    return Path(target).parent / os.path.basename(made)
+
+
 def make_sibling_dir(target: Path, tag: str) -> Path:
     """A fresh private folder next to ``target`` (``.NAME.TAG-xxxx``) to build the new output in."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix=f".{target.name}.{tag}-", dir=target.parent))
+    return sibling_name(target, tempfile.mkdtemp(prefix=f".{target.name}.{tag}-", dir=target.parent))
 
 
 def swap_into(new: Path, target: Path) -> None:
@@ -189,7 +200,7 @@ def swap_into(new: Path, target: Path) -> None:
     if not os.path.lexists(target):
         os.rename(new, target)
         return
-    trash = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
+    trash = sibling_name(target, tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
     try:
         os.rename(target, trash)  # onto the empty trash folder
     except OSError:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from rotor_monitor.outputs import PlantedLinkError
+from rotor_monitor.outputs import PlantedLinkError, sibling_name
 
 METADATA_FILE = "metadata.yaml"
 #: The largest metadata.yaml read (a bag of thousands of files has some 100 kB).
@@ -279,7 +279,8 @@ def write_metadata(bag_dir: Path, text: str) -> None:
     target = Path(bag_dir) / METADATA_FILE
     if target.is_symlink():
         raise PlantedLinkError(target)
-    fd, name = tempfile.mkstemp(prefix=METADATA_FILE + ".", suffix=".tmp", dir=target.parent)
+    fd, made = tempfile.mkstemp(prefix=METADATA_FILE + ".", suffix=".tmp", dir=target.parent)
+    name = sibling_name(target, made)  # not tempfile's absolute spelling: see sibling_name
     try:
         os.fchmod(fd, 0o644)  # mkstemp makes it private; a bag is for reading
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
