@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import re
+import signal
 import sys
 
 from rotor_monitor.errors import RotorMonitorError
@@ -81,6 +82,16 @@ def make_executor(kind: str, context: object = None) -> object:
     return rclpy.executors.SingleThreadedExecutor(context=context)
 
 
+def _ignore_late_signals() -> None:
+    """Once every node has closed (recordings finished): a SIGINT or SIGTERM can only end the process
+    by that signal instead of exit 0. Python's finalization puts SIGINT back to SIG_DFL (its handler
+    was end_between_samples'; strace: a second Ctrl-C 0.3 s after the first killed the node after its
+    recording had finished, and the demo said "monitor node stopped (exit -2)"), and rclpy's SIGTERM
+    handler passes a signal on to SIG_DFL. Only in a process of its own (not a call from Python)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.list_parameters:
         return list_parameters()
@@ -139,3 +150,5 @@ def run(args: argparse.Namespace) -> int:
         for node in nodes:
             node.close()
         rclpy.try_shutdown()
+        if getattr(args, "from_command_line", False):
+            _ignore_late_signals()

@@ -373,3 +373,49 @@ def test_run_ends_cleanly_when_shut_down_during_start_up(tmp_path):
     # ignored ... _sigint_gc"): rclpy's noise, not a traceback of this program's.
     ours = re.sub(r"Exception ignored in: <function Executor.__del__.*?_sigint_gc'\n", "", proc.stderr, flags=re.S)
     assert "monitoring" in ours and "Traceback" not in ours and "RCLError" not in ours, proc.stderr[-3000:]
+
+
+def test_a_ctrl_c_storm_ends_run_with_exit_0_and_a_complete_bag(tmp_path):
+    """SIGINT, then SIGINT every 20 ms until the process ends (an impatient operator, or a supervisor
+    that signals twice): exit 0 and a complete bag. A SIGINT after the recording had finished, during
+    Python's finalization (which puts SIGINT back to SIG_DFL), killed the node by SIGINT (exit -2)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from rotor_monitor.recording.bagmeta import read_metadata
+    from rotor_monitor.ros.dds_env import with_dds_env
+
+    code = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
+    err_path = tmp_path / "node.err"
+    with err_path.open("wb") as err:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, "run", "--lookahead", "off", "--ros-args", "-p", "recording.enabled:=true",
+             "-p", f"recording.folder:={tmp_path / 'bags'}"],
+            env=with_dds_env(os.environ), cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err,
+        )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while b"monitoring " not in err_path.read_bytes():
+            assert proc.poll() is None and time.monotonic() < deadline, err_path.read_text()[-3000:]
+            time.sleep(0.05)
+        signals = 0
+        while proc.poll() is None:
+            assert time.monotonic() < deadline, err_path.read_text()[-3000:]
+            proc.send_signal(signal.SIGINT)
+            signals += 1
+            time.sleep(0.02)
+        code = proc.wait()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    text = err_path.read_text()
+    assert code == 0, (code, signals, text[-3000:])
+    assert "Traceback" not in text, text[-3000:]
+    (bag,) = (tmp_path / "bags").iterdir()
+    meta = read_metadata(bag)
+    assert meta is not None, sorted(p.name for p in bag.iterdir())
+    assert [f["path"] for f in meta["files"]] == sorted(p.name for p in bag.glob("*.mcap"))
+    assert signals >= 2  # the storm reached the node after the first SIGINT
