@@ -34,7 +34,7 @@ from rotor_monitor.engine.state import (
 )
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
-from rotor_monitor.physics.finite import CHECK_SPEEDS, finite_bearing_sweeps, require_finite
+from rotor_monitor.physics.finite import CHECK_SPEEDS, finite_bearing_sweeps
 from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
 from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl, value_of
@@ -362,14 +362,10 @@ class MonitorEngine:
         self.max_speed_rad_s = mon.max_speed_rad_s if mon.max_speed_rad_s is not None else 2.0 * high
         with unsolvable_as_error(repr(config.source_path or config.rotor.name)):
             self.model = model if model is not None else RotorModel.from_config(config.rotor)
-            # the bearings alike in every command (bearings, campbell): finite coefficients over the range
+            # the bearings alike in every command (bearings, campbell): finite coefficients over the
+            # range and each bearing's lowest speed finite, so the largest of those below is finite too
             finite_bearing_sweeps(self.model, np.linspace(low, high, CHECK_SPEEDS))
             self.min_model_speed_rad_s = float(self.model.min_speed_rad_s())
-            require_finite(
-                self.min_model_speed_rad_s,
-                "the lowest speed where the bearing models hold",
-                "the rotor.bearings' viscosity_pa_s, radial_clearance_m, length_m and porous_layers",
-            )
             orders = sorted({*config.analysis.critical_speed_orders, *(w.order for w in mon.watched_orders)})
             speeds = np.linspace(low, high, config.analysis.campbell_points)
             self.campbell = campbell_mod.campbell(
