@@ -1,101 +1,200 @@
-"""Per-sample cost of the monitor engine on the default rotor, beside a bare 48x48 eigen-solve.
+"""Per-sample cost of the monitor engine on the default rotor, against bare 48x48 eigvals in the same run.
 
-Run: bench/run engine   (or .venv/bin/python bench/bench_engine.py [--samples N])
-Aim (issue 4): median under 1 ms, p99 under 2 ms, so one core follows a 1 kHz speed topic.
+Run: bench/run engine   (or .venv/bin/python bench/bench_engine.py [--only a,b] [--scale 0.5])
+
+Scenarios (issue 15, "Speed"), each fed to a fresh engine at 1 kHz stamps, 0.3 rad/s normal noise on
+the raw speed:
+  (a) 20 rad/s^2 run-up through the 1x critical (~155.5 rad/s on the default rotor): 120 -> 190 rad/s
+  (b) steady 200 rad/s for 5 s
+  (c) 100 rad/s^2 run-up 60 -> 300 rad/s
+  (d) 2 rad/s^2 run-up through the 1x critical: 150 -> 160 rad/s
+Every sample is timed, in thread CPU time (time.thread_time: what the engine costs one core, not
+what the host's other load stole from it; the wall time is printed beside it) and none is left out:
+the amortized cost is the mean over all samples, including the few that do expensive work (a full
+solve, a new interpolation window); the max and the share of time in samples above 5 bare eigvals
+say how lumpy it is. Baseline: bare ``np.linalg.eigvals`` of the state matrix at the current
+sample's speed, one solve after every ``--eig-every`` samples of the same loop, so the host's state
+shifts both alike. Ratio = mean engine CPU / median eigvals CPU (the amortized cost in bare
+eigensolves); targets (issue 15): <= 0.5 for (a), <= 0.1 for (b); (c) and (d) printed.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import summary_us
-from rotor_monitor.config import default_config_path, load_config
+from rotor_monitor.config import Config, default_config_path, load_config
 from rotor_monitor.engine.engine import MonitorEngine
 
+RATE_HZ = 1000.0
+NOISE_RAD_S = 0.3
+SPIKE_EIGVALS = 5.0  # a sample above this many bare eigvals counts as a spike
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--samples", type=int, default=3000)
-    args = parser.parse_args(argv)
-    config = load_config(default_config_path())
+
+@dataclass(frozen=True)
+class Scenario:
+    """A speed profile: linear from ``start`` to ``end`` rad/s over ``seconds`` (steady when equal)."""
+
+    key: str
+    title: str
+    start_rad_s: float
+    end_rad_s: float
+    seconds: float
+    target: float | None  # issue 15's bound on mean engine / median eigvals; None: printed only
+
+    def speeds(self, scale: float, seed: int) -> np.ndarray:
+        """Raw speeds (rad/s), one per ms: the noiseless profile plus normal noise (seeded)."""
+        seconds = self.seconds * scale
+        n = math.floor(seconds * RATE_HZ) + 1
+        end = self.start_rad_s + (self.end_rad_s - self.start_rad_s) * scale
+        clean = np.linspace(self.start_rad_s, end, n)
+        return clean + np.random.default_rng(seed).normal(0.0, NOISE_RAD_S, n)
+
+
+SCENARIOS = (
+    Scenario("a", "20 rad/s^2 run-up 120 -> 190 rad/s, through the 1x critical", 120.0, 190.0, 3.5, 0.5),
+    Scenario("b", "steady 200 rad/s for 5 s", 200.0, 200.0, 5.0, 0.1),
+    Scenario("c", "100 rad/s^2 run-up 60 -> 300 rad/s", 60.0, 300.0, 2.4, None),
+    Scenario("d", "2 rad/s^2 run-up 150 -> 160 rad/s, through the 1x critical", 150.0, 160.0, 5.0, None),
+)
+
+
+@dataclass(frozen=True)
+class Result:
+    scenario: Scenario
+    samples: int
+    startup_s: float
+    engine_cpu_s: np.ndarray  # thread CPU time of each process() call
+    engine_wall_s: np.ndarray  # wall time of each process() call
+    eig_cpu_s: np.ndarray  # thread CPU time of each interleaved bare eigvals
+    eig_wall_s: np.ndarray
+    rejected: int
+
+    @property
+    def mean_s(self) -> float:
+        """Amortized CPU time per sample (s): every sample counted."""
+        return float(np.mean(self.engine_cpu_s))
+
+    @property
+    def eig_median_s(self) -> float:
+        return float(np.median(self.eig_cpu_s))
+
+    @property
+    def ratio(self) -> float:
+        return self.mean_s / self.eig_median_s
+
+    def fifths(self) -> list[float]:
+        """The ratio over each fifth of the run (does it drift with the host or along the profile?)."""
+        engine, eig = np.array_split(self.engine_cpu_s, 5), np.array_split(self.eig_cpu_s, 5)
+        return [float(np.mean(e) / np.median(b)) for e, b in zip(engine, eig)]
+
+
+def run(config: Config, scenario: Scenario, scale: float, eig_every: int, seed: int) -> Result:
+    """Feed the scenario to a fresh engine; time each sample and one bare eigvals per ``eig_every``."""
+    speeds = scenario.speeds(scale, seed).tolist()
+    n = len(speeds)
     t0 = time.perf_counter()
     engine = MonitorEngine(config)
     startup = time.perf_counter() - t0
-    n = args.samples
-    # a 1 kHz run-up from 60 to 240 rad/s with a little noise: crosses the band of the first critical
-    rng = np.random.default_rng(3)
-    speeds = np.linspace(60.0, 240.0, n) + rng.normal(0.0, 0.2, n)
-    stamps = np.arange(n, dtype=np.int64) * 1_000_000
-    engine_t = np.empty(n)
-    eig_t = np.empty(n)
-    eigvals_t = np.empty(n)
-    for i in range(n):
-        a = engine.model.state_matrix(float(speeds[i]))
-        t1 = time.perf_counter()
-        scipy.linalg.eig(a)
-        t2 = time.perf_counter()
-        np.linalg.eigvals(a)
-        t3 = time.perf_counter()
-        engine.process(int(stamps[i]), float(speeds[i]))
-        t4 = time.perf_counter()
-        eig_t[i] = t2 - t1
-        eigvals_t[i] = t3 - t2
-        engine_t[i] = t4 - t3
-    print(f"engine start-up (Campbell {config.analysis.campbell_points} speeds + criticals): {startup * 1e3:.1f} ms")
-    print(f"engine.process, {n} samples : {summary_us(engine_t)}")
-    print(f"bare scipy.linalg.eig 48x48 : {summary_us(eig_t)}")
-    print(f"bare numpy eigvals 48x48    : {summary_us(eigvals_t)}  (eigenvalues only: the floor of a sample)")
-    print(f"ratio (median engine / median eig): {np.median(engine_t) / np.median(eig_t):.2f}")
-    print(f"ratio (p99 engine / p99 eig)      : {np.percentile(engine_t, 99) / np.percentile(eig_t, 99):.2f}")
-    print(f"ratio (median engine / median eigvals): {np.median(engine_t) / np.median(eigvals_t):.2f}")
-    mean = float(np.mean(engine_t))
-    print(f"mean engine {mean * 1e6:.1f} us per sample = {1 / mean:,.0f} samples/s on one core")
-    backlog(config, speeds, stamps)
-    return 0
+    model = engine.model
+    engine_cpu, engine_wall = np.empty(n), np.empty(n)
+    m = -(-n // eig_every)
+    eig_cpu, eig_wall = np.empty(m), np.empty(m)
+    wall, cpu, eigvals = time.perf_counter, time.thread_time, np.linalg.eigvals
+    rejected = 0
+    for k, start in enumerate(range(0, n, eig_every)):
+        for i in range(start, min(start + eig_every, n)):
+            speed = speeds[i]
+            c1, t1 = cpu(), wall()
+            state = engine.process(1_000_000_000 + i * 1_000_000, speed)
+            t2, c2 = wall(), cpu()
+            engine_cpu[i], engine_wall[i] = c2 - c1, t2 - t1
+            rejected += not hasattr(state, "nearest_modes")
+        a = model.state_matrix(max(speeds[i], engine.min_model_speed_rad_s))  # untimed, as the engine builds it
+        c1, t1 = cpu(), wall()
+        eigvals(a)
+        t2, c2 = wall(), cpu()
+        eig_cpu[k], eig_wall[k] = c2 - c1, t2 - t1
+    return Result(scenario, n, startup, engine_cpu, engine_wall, eig_cpu, eig_wall, rejected)
 
 
-def backlog(config: object, speeds: np.ndarray, stamps: np.ndarray, batch: int = 8, repeats: int = 3) -> None:
-    """A backlog worked off in batches of ``batch`` samples, with the lookahead worker solving ahead
-    (as the node does after a busy moment) and without it (baseline, same samples, same run)."""
-    samples = list(zip(stamps.tolist(), speeds.tolist()))
-    inline_s, ahead_s, counts = [], [], {}
-    for _ in range(repeats):
-        plain = MonitorEngine(config)
-        t0 = time.perf_counter()
-        for sample in samples:
-            plain.process(*sample)
-        inline_s.append(time.perf_counter() - t0)
-        engine = MonitorEngine(config)
-        why = engine.start_lookahead()
-        if why:
-            print(f"backlog: no lookahead worker ({why})")
-            return
-        try:
-            t0 = time.perf_counter()
-            for i in range(0, len(samples), batch):
-                chunk = samples[i : i + batch]
-                engine.solve_ahead(chunk, skip=1)
-                for sample in chunk:
-                    engine.process(*sample)
-            ahead_s.append(time.perf_counter() - t0)
-            counts = engine.lookahead_counts()
-        finally:
-            engine.close()
-    n = len(samples)
-    inline_ms, ahead_ms = float(np.median(inline_s)) / n * 1e3, float(np.median(ahead_s)) / n * 1e3
+def verdict(r: Result) -> str:
+    target = r.scenario.target
+    return "printed" if target is None else f"target <= {target:g}: {'PASS' if r.ratio <= target else 'MISS'}"
+
+
+def report(r: Result, criticals: str) -> None:
+    s, us = r.scenario, 1e6
+    e, w, eig = r.engine_cpu_s, r.engine_wall_s, r.eig_cpu_s
+    worst = int(np.argmax(e))
+    spikes = e > SPIKE_EIGVALS * r.eig_median_s
+    print(f"({s.key}) {s.title}: {r.samples} samples at 1 kHz, noise {NOISE_RAD_S:g} rad/s, fresh engine ({criticals})")
     print(
-        f"backlog in batches of {batch}, lookahead worker solving ahead: {ahead_ms * 1e3:.1f} us per sample "
-        f"({1 / ahead_ms * 1e3:,.0f} samples/s; worker took {counts.get('hits', 0)} of {n}); the same samples "
-        f"inline: {inline_ms * 1e3:.1f} us (median of {repeats}); ratio {ahead_ms / inline_ms:.2f}"
+        f"    engine.process CPU  mean {r.mean_s * us:7.1f} us (amortized: every sample)   median "
+        f"{np.median(e) * us:7.1f} us   p99 {np.percentile(e, 99) * us:7.1f} us   max {e[worst] * us:7.1f} us "
+        f"(sample {worst})   = {1 / r.mean_s:,.0f} samples/s on one core"
     )
+    print(
+        f"    engine.process wall mean {np.mean(w) * us:7.1f} us   median {np.median(w) * us:7.1f} us   p99 "
+        f"{np.percentile(w, 99) * us:7.1f} us   max {w.max() * us:7.1f} us (wall - CPU: the host's other load)"
+    )
+    print(
+        f"    expensive samples (CPU > {SPIKE_EIGVALS:g} bare eigvals): {int(spikes.sum())}, "
+        f"{e[spikes].sum() / e.sum() * 100:.1f} % of the engine's CPU time"
+        + (f"; rejected samples {r.rejected}" if r.rejected else "")
+    )
+    print(
+        f"    bare np.linalg.eigvals 48x48 at these speeds, {len(eig)} interleaved: CPU median "
+        f"{r.eig_median_s * us:7.1f} us   p99 {np.percentile(eig, 99) * us:7.1f} us; wall median "
+        f"{np.median(r.eig_wall_s) * us:7.1f} us"
+    )
+    print(
+        f"    ratio mean engine CPU / median eigvals CPU = {r.ratio:.3f} ({verdict(r)}); median/median "
+        f"{np.median(e) / r.eig_median_s:.3f}; wall mean/mean {np.mean(w) / np.mean(r.eig_wall_s):.3f}; "
+        f"per fifth of the run {' '.join(f'{x:.2f}' for x in r.fifths())}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", default="abcd", help="scenarios to run, e.g. 'ab' (default abcd)")
+    parser.add_argument("--scale", type=float, default=1.0, help="length of every scenario (1: as listed)")
+    parser.add_argument("--eig-every", type=int, default=10, help="one bare eigvals after this many samples")
+    parser.add_argument("--seed", type=int, default=15)
+    args = parser.parse_args(argv)
+    config = load_config(default_config_path())
+    t0 = time.perf_counter()
+    probe = MonitorEngine(config)
+    first_startup = time.perf_counter() - t0
+    criticals = "1x criticals " + ", ".join(f"{w.critical.speed_rad_s:.1f}" for w in probe.watched_criticals) + " rad/s"
+    del probe
+    results = [
+        run(config, s, args.scale, args.eig_every, args.seed) for s in SCENARIOS if s.key in args.only.replace(",", "")
+    ]
+    print(f"engine start-up (Campbell {config.analysis.campbell_points} speeds, criticals, onset):")
+    startups = [r.startup_s for r in results]
+    print(
+        f"    first in this process {first_startup * 1e3:.1f} ms; fresh engines of the scenarios: median "
+        f"{np.median(startups) * 1e3:.1f} ms, max {max(startups) * 1e3:.1f} ms"
+    )
+    for r in results:
+        report(r, criticals)
+    print("summary: amortized engine.process per sample in bare eigvals (mean engine CPU / median eigvals CPU)")
+    for r in results:
+        print(
+            f"    ({r.scenario.key}) {r.ratio:6.3f}  {verdict(r):20s}  mean {r.mean_s * 1e6:7.1f} us, max "
+            f"{r.engine_cpu_s.max() * 1e3:6.2f} ms, eigvals {r.eig_median_s * 1e6:6.1f} us, "
+            f"{1 / r.mean_s:,.0f} samples/s"
+        )
+    return 0
 
 
 if __name__ == "__main__":
