@@ -1,17 +1,24 @@
 """Benchmark of the rotor_monitor node at a sustained speed rate (default 1 kHz for 60 s).
 
 Runs in a network + mount namespace of its own (re-executes itself under ``unshare -n -m`` with a
-private /dev/shm): the node (``rotor-monitor run``), the speed publisher (``rotor-monitor simulate
---type jointstate``, header stamp = publication time) and a listener (this file, ``--listener``)
-are separate processes over Fast DDS shared memory.
+private /dev/shm): the node (``rotor-monitor run``, its defaults, recording into a temporary folder),
+the speed publisher (``rotor-monitor simulate --type jointstate``, header stamp = publication time)
+and a listener (this file, ``--listener``) are separate processes over Fast DDS shared memory. The
+listener records the node's states and the speed samples as the node decodes them.
 
 Figures:
-- samples published / received by the node / states published / states received (drops),
+- samples published / received by the node / states published / states received (lost),
 - latency sample stamp -> state publication: the state's DDS source timestamp minus the sample's
   header stamp (median, p99, max),
-- node CPU (median of 1 s samples, percent of one core) and RSS (start, end, max: flat or not),
-- baseline measured in the same run: MonitorEngine.process alone in this process (ms per sample),
-  and the ratio node CPU time per sample / engine time per sample.
+- node CPU in percent of one core from its first sample to the publisher's end (and the median of
+  1 s readings), any helper process of the node (its children, e.g. a lookahead worker) the same
+  way, and their sum; RSS (start, end, max: flat or not),
+- issue 15's targets: 0 lost, p99 < 5 ms, node and helpers < 60 % of one core: PASS/MISS,
+- the engine's share of the node's CPU: the recorded sample stream replayed after the run through
+  a MonitorEngine in this process (the node's config, the node's calls), its thread CPU time against
+  the node's CPU time for the same samples (no counter in the node),
+- baselines in the same run: that replay (engine alone) and bare np.linalg.eigvals of the 48x48
+  state matrix at the stream's speeds, one per 10 samples of the replay.
 
 Usage: ``.venv/bin/python bench/bench_node.py [--seconds 60] [--rate-hz 1000] [--executor fast|single|multi]``
 """
@@ -40,27 +47,35 @@ PYTHON = sys.executable
 CLI = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
 INSIDE = "ROTOR_MONITOR_BENCH_INSIDE"
 _STAMP = struct.Struct("<iI")
+JOINT = "pump_shaft"
 
 
 def listener(out_path: str, seconds: float) -> int:
-    """Subscribe raw to the node's states; per state write (source_ts - header stamp) in ns."""
+    """Subscribe raw to the node's states (per state: source_ts - header stamp, ns) and to the speed
+    topic (per sample: stamp and speed as the node decodes them, for the engine replay)."""
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rotor_monitor_msgs.msg import RotorState
+    from sensor_msgs.msg import JointState
 
     from rotor_monitor.ros import qos
+    from rotor_monitor.ros.speed_input import JOINT_STATE, SpeedDecoder, SpeedSample
 
     rclpy.init()
     node = rclpy.create_node("bench_listener")
     latencies: list[int] = []
+    stamps: list[int] = []
+    speeds: list[float] = []
     last_input: dict[str, str] = {}
+    decoder = SpeedDecoder(JOINT_STATE, "rad/s", JOINT)
 
     # A deep reader queue: a listener starved for a moment by the busy machine must not lose states
     # the node did publish (the figures are about the node).
     deep = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
     states = node.create_subscription(RotorState, "/rotor_monitor/state", lambda *_: None, deep, raw=True)
+    samples = node.create_subscription(JointState, "/speed", lambda *_: None, deep, raw=True)
     diags = node.create_subscription(DiagnosticArray, "/diagnostics", lambda *_: None, qos.DIAGNOSTICS)
     print("LISTENER READY", file=sys.stderr, flush=True)
     # Polled every 5 ms without an executor: the latency is the state's own DDS source timestamp, so
@@ -72,6 +87,11 @@ def listener(out_path: str, seconds: float) -> int:
                 cdr, info = taken
                 sec, nsec = _STAMP.unpack_from(cdr, 4)  # header.stamp right after the CDR header
                 latencies.append(info["source_timestamp"] - (sec * 1_000_000_000 + nsec))
+            while (taken := samples.handle.take_message(JointState, True)) is not None:
+                sample = decoder.decode(taken[0])
+                if isinstance(sample, SpeedSample):
+                    stamps.append(sample.stamp_ns)
+                    speeds.append(sample.speed_rad_s)
             while (taken := diags.handle.take_message(DiagnosticArray, False)) is not None:
                 for status in taken[0].status:
                     if status.name.endswith("speed input"):
@@ -80,26 +100,38 @@ def listener(out_path: str, seconds: float) -> int:
             time.sleep(0.005)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    Path(out_path).write_text(json.dumps({"latencies_ns": latencies, "input": last_input}))
+    result = {"latencies_ns": latencies, "input": last_input, "stamps_ns": stamps, "speeds": speeds}
+    Path(out_path).write_text(json.dumps(result))
     node.destroy_node()
     rclpy.try_shutdown()
     return 0
 
 
-def engine_baseline(samples: int = 6000) -> float:
-    """ms per MonitorEngine.process on a 1 kHz-like stream: 100 -> 220 rad/s with 0.2 rad/s noise."""
+def replay(stamps: list[int], speeds: list[float], eig_every: int = 10) -> dict:
+    """The node's sample stream through a MonitorEngine here, as the node calls it (stale check, then
+    process): thread CPU time of the engine, and one bare eigvals per ``eig_every`` samples at the
+    current speed (interleaved, so both see the host alike)."""
     import numpy as np
 
     from rotor_monitor.config import default_config_path, load_config
     from rotor_monitor.engine.engine import MonitorEngine
 
-    engine = MonitorEngine(load_config(default_config_path()))
-    rng = np.random.default_rng(1)
-    speeds = (np.linspace(100.0, 220.0, samples) + rng.normal(0.0, 0.2, samples)).tolist()
-    start = time.perf_counter()
-    for k, speed in enumerate(speeds):
-        engine.process(1 + k * 1_000_000, speed)
-    return (time.perf_counter() - start) / samples * 1e3
+    engine = MonitorEngine(load_config(default_config_path()))  # the node's default rotor_config
+    model, cpu, eigvals = engine.model, time.thread_time, np.linalg.eigvals
+    engine_s = 0.0
+    eig_s: list[float] = []
+    for start in range(0, len(stamps), eig_every):
+        c0 = cpu()
+        for stamp, speed in zip(stamps[start : start + eig_every], speeds[start : start + eig_every]):
+            if engine.stale_before(stamp, speed):
+                engine.declare_stale()
+            engine.process(stamp, speed)
+        engine_s += cpu() - c0
+        a = model.state_matrix(max(speed, engine.min_model_speed_rad_s))
+        c0 = cpu()
+        eigvals(a)
+        eig_s.append(cpu() - c0)
+    return {"samples": len(stamps), "engine_cpu_s": engine_s, "eigvals_cpu_median_s": statistics.median(eig_s)}
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -109,7 +141,17 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, round(q / 100 * (len(ordered) - 1)))]
 
 
-def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") -> dict:
+def node_has_lookahead_option() -> bool:
+    """Whether ``rotor-monitor run`` still takes --lookahead (issue 15 may remove the worker)."""
+    out = subprocess.run([PYTHON, "-c", CLI, "run", "--help"], capture_output=True, text=True, cwd=REPO, check=False)
+    return "--lookahead" in out.stdout
+
+
+def cpu_s(times: object) -> float:
+    return times.user + times.system  # type: ignore[attr-defined]
+
+
+def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "default") -> dict:
     import psutil
 
     env = {**with_dds_env(os.environ), "PYTHONUNBUFFERED": "1"}
@@ -124,55 +166,85 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
         procs.append(proc)
         return proc
 
-    def wait_text(name: str, text: str, timeout_s: float) -> None:
+    def wait_text(name: str, text: str, timeout_s: float, poll_s: float = 0.05) -> None:
         deadline = time.monotonic() + timeout_s
         while text not in (work / f"{name}.err").read_text(errors="replace"):
             if time.monotonic() > deadline:
                 raise RuntimeError(f"{name}: no {text!r} in {timeout_s:g} s: {(work / f'{name}.err').read_text()}")
-            time.sleep(0.05)
+            time.sleep(poll_s)
 
     try:
-        baseline_ms = engine_baseline()
+        options = ["--executor", executor]
+        if lookahead != "default":
+            if not node_has_lookahead_option():
+                raise RuntimeError(f"--lookahead {lookahead}: this node has no --lookahead option any more")
+            options += ["--lookahead", lookahead]
         node = start(
-            [PYTHON, "-c", CLI, "run", "--executor", executor, "--lookahead", lookahead, "--ros-args",
-             "-p", "speed_type:=sensor_msgs/msg/JointState", "-p", "joint_name:=pump_shaft"],
+            [PYTHON, "-c", CLI, "run", *options, "--ros-args", "-p", "speed_type:=sensor_msgs/msg/JointState",
+             "-p", f"joint_name:={JOINT}", "-p", f"recording.folder:={work / 'bags'}"],
             "node",
         )  # fmt: skip
         wait_text("node", "monitoring", 120)
         out = work / "listener.json"
-        start([PYTHON, __file__, "--listener", str(out), "--seconds", str(seconds + 60)], "listener")
+        listener_proc = start([PYTHON, __file__, "--listener", str(out), "--seconds", str(seconds + 120)], "listener")
         wait_text("listener", "LISTENER READY", 60)
         time.sleep(1.0)  # discovery of the listener's subscriptions
         ramp = seconds / 3
         profile = f"0:100,{ramp:g}:220,{2 * ramp:g}:220,{seconds:g}:100"
         sim = start(
             [PYTHON, "-c", CLI, "simulate", "--type", "jointstate", "--topic", "/speed", "--rate-hz", f"{rate_hz:g}",
-             "--profile", profile, "--noise-rad-s", "0.2", "--wait-subscribers", "1"],
+             "--joint-name", JOINT, "--profile", profile, "--noise-rad-s", "0.2",
+             "--wait-subscribers", "2"],  # the node and the listener
             "sim",
         )  # fmt: skip
         ps = psutil.Process(node.pid)
-        workers = ps.children(recursive=True)  # the engine's lookahead worker
+        helpers: dict[int, list] = {}  # pid -> [process, CPU s at the window's start, last CPU s, name]
+
+        def watch_helpers() -> None:
+            with contextlib.suppress(psutil.Error):
+                for child in ps.children(recursive=True):
+                    with contextlib.suppress(psutil.Error):
+                        now = cpu_s(child.cpu_times())
+                        if child.pid not in helpers:
+                            name = " ".join(child.cmdline()[1:4])[:60]
+                            helpers[child.pid] = [child, now if window_started else 0.0, now, name]
+                        helpers[child.pid][2] = now
+
+        window_started = False
+        watch_helpers()
+        wait_text("node", "first speed sample", 120, poll_s=0.002)
+        t_start, cpu_start = time.monotonic(), cpu_s(ps.cpu_times())
+        for entry in helpers.values():  # helpers up before the first sample count from here
+            with contextlib.suppress(psutil.Error):
+                entry[1] = entry[2] = cpu_s(entry[0].cpu_times())
+        window_started = True
         ps.cpu_percent(None)
-        cpu_start = ps.cpu_times()
-        workers_start = [w.cpu_times() for w in workers]
         cpu: list[float] = []
         rss: list[int] = []
-        others = {"publisher": psutil.Process(sim.pid), "listener": psutil.Process(procs[1].pid)}
+        others = {"publisher": psutil.Process(sim.pid), "listener": psutil.Process(listener_proc.pid)}
         others_cpu: dict[str, float] = {}
-        while sim.poll() is None:
-            time.sleep(1.0)
+        # Readings every second from the first sample; the window ends when the last sample is due
+        # (the publisher paces to its clock), not when the publisher has shut down.
+        for k in range(1, math.ceil(seconds) + 1):
+            time.sleep(max(0.0, t_start + min(k, seconds) - time.monotonic()))
             cpu.append(ps.cpu_percent(None))
             rss.append(ps.memory_info().rss)
+            watch_helpers()
             for name, proc in others.items():
                 with contextlib.suppress(psutil.Error):
-                    times = proc.cpu_times()
-                    others_cpu[name] = times.user + times.system
-        cpu_end = ps.cpu_times()
-        workers_end = [w.cpu_times() for w in workers]
-        time.sleep(2.5)  # the last states and one more diagnostics report
+                    others_cpu[name] = cpu_s(proc.cpu_times())
+        t_end, cpu_end = time.monotonic(), cpu_s(ps.cpu_times())
+        helpers_window = {e[3] or str(pid): e[2] - e[1] for pid, e in helpers.items()}
+        sim.wait(seconds + 60)
+        for name, proc in others.items():
+            with contextlib.suppress(psutil.Error):
+                others_cpu[name] = cpu_s(proc.cpu_times())
+        time.sleep(2.5)  # the last states (a backlog drains) and one more diagnostics report
+        cpu_drained = cpu_s(ps.cpu_times())
+        watch_helpers()
+        helpers_drained = sum(e[2] - e[1] for e in helpers.values())
         node.send_signal(signal.SIGINT)
         node_rc = node.wait(30)
-        listener_proc = procs[1]
         listener_proc.send_signal(signal.SIGINT)
         listener_proc.wait(60)
         result = json.loads(out.read_text())
@@ -182,9 +254,9 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
         published = int(sim_err.split("published ")[1].split()[0])
         lat_ms = [v / 1e6 for v in result["latencies_ns"]]
         node_input = result["input"]
-        cpu_s = (cpu_end.user + cpu_end.system) - (cpu_start.user + cpu_start.system)
-        worker_s = sum((b.user + b.system) - (a.user + a.system) for a, b in zip(workers_start, workers_end))
+        window_s = t_end - t_start
         received = int(node_input.get("samples_received", -1))
+        replayed = replay(result["stamps_ns"], result["speeds"])
         return {
             "seconds": seconds,
             "rate_hz": rate_hz,
@@ -198,16 +270,21 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
             "latency_median_ms": statistics.median(lat_ms) if lat_ms else float("nan"),
             "latency_p99_ms": percentile(lat_ms, 99),
             "latency_max_ms": max(lat_ms) if lat_ms else float("nan"),
+            "window_s": window_s,
+            "node_cpu_pct": (cpu_end - cpu_start) / window_s * 100,
             "node_cpu_median_pct": statistics.median(cpu) if cpu else float("nan"),
+            "helpers_cpu_pct": {k: v / window_s * 100 for k, v in helpers_window.items()},
+            "node_cpu_drained_s": cpu_drained - cpu_start,
+            "helpers_cpu_drained_s": helpers_drained,
             "node_rss_start_mib": rss[min(2, len(rss) - 1)] / 2**20 if rss else float("nan"),
             "node_rss_end_mib": rss[-1] / 2**20 if rss else float("nan"),
             "node_rss_max_mib": max(rss) / 2**20 if rss else float("nan"),
-            "node_cpu_ms_per_sample": cpu_s / max(received, 1) * 1e3,
-            "worker_cpu_ms_per_sample": worker_s / max(received, 1) * 1e3,
-            "workers": len(workers),
+            "node_cpu_ms_per_sample": (cpu_drained - cpu_start) / max(received, 1) * 1e3,
             "publisher_cpu_ms_per_sample": others_cpu.get("publisher", math.nan) / max(published, 1) * 1e3,
             "listener_cpu_ms_per_sample": others_cpu.get("listener", math.nan) / max(published, 1) * 1e3,
-            "baseline_engine_ms_per_sample": baseline_ms,
+            "replay_samples": replayed["samples"],
+            "replay_engine_cpu_s": replayed["engine_cpu_s"],
+            "eigvals_cpu_median_ms": replayed["eigvals_cpu_median_s"] * 1e3,
             "node_exit_code": node_rc,
             "publisher_summary": sim_err.strip().splitlines()[-1] if sim_err.strip() else "",
         }
@@ -219,37 +296,65 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
         shutil.rmtree(work, ignore_errors=True)
 
 
+def verdict(ok: bool) -> str:
+    return "PASS" if ok else "MISS"
+
+
 def report(r: dict) -> None:
-    drops = r["samples_published"] - r["states_received"]
+    lost = r["samples_published"] - r["states_received"]
     head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}, lookahead {r['lookahead']}"
     print(f"bench_node: {head}")
     print(f"  publisher: {r['publisher_summary']}")
     print(
-        f"  samples published {r['samples_published']}, received by the node {r['samples_received_by_node']}, "
-        f"states published {r['states_published']}, states received {r['states_received']} (lost {drops}; "
-        f"the node's own count of lost input samples: {r['samples_lost_seen_by_node']})"
+        f"  samples sent {r['samples_published']}, received by the node {r['samples_received_by_node']}, "
+        f"states published {r['states_published']}, states received {r['states_received']}: lost {lost} "
+        f"(the node's own count of lost input samples: {r['samples_lost_seen_by_node']})"
     )
     print(
-        f"  latency sample stamp -> state publication: median {r['latency_median_ms']:.2f} ms, "
+        f"  latency sample stamp -> state publication: p50 {r['latency_median_ms']:.2f} ms, "
         f"p99 {r['latency_p99_ms']:.2f} ms, max {r['latency_max_ms']:.1f} ms"
     )
+    helpers = r["helpers_cpu_pct"]
+    helpers_pct = sum(helpers.values())
+    total_pct = r["node_cpu_pct"] + helpers_pct
     print(
-        f"  node CPU median {r['node_cpu_median_pct']:.0f} % of a core, {r['node_cpu_ms_per_sample']:.3f} ms CPU per "
-        f"sample; RSS {r['node_rss_start_mib']:.1f} MiB after 3 s -> {r['node_rss_end_mib']:.1f} MiB at the end "
+        f"  CPU from the node's first sample to the publisher's end ({r['window_s']:.1f} s), % of one core: node "
+        f"{r['node_cpu_pct']:.1f} % (median of 1 s readings {r['node_cpu_median_pct']:.0f} %), helper processes "
+        + (", ".join(f"{name} {pct:.1f} %" for name, pct in helpers.items()) if helpers else "none")
+        + f"; together {total_pct:.1f} %"
+    )
+    print(
+        f"  node RSS {r['node_rss_start_mib']:.1f} MiB after 3 s -> {r['node_rss_end_mib']:.1f} MiB at the end "
         f"(max {r['node_rss_max_mib']:.1f})"
     )
     print(
-        f"  lookahead worker processes {r['workers']}: {r['worker_cpu_ms_per_sample']:.3f} ms CPU per sample; node and "
-        f"worker together {r['node_cpu_ms_per_sample'] + r['worker_cpu_ms_per_sample']:.3f} ms"
-    )
-    print(
-        f"  the other processes on the same 2 cores: publisher {r['publisher_cpu_ms_per_sample']:.3f} ms CPU per "
+        f"  the other processes on the same cores: publisher {r['publisher_cpu_ms_per_sample']:.3f} ms CPU per "
         f"sample, listener {r['listener_cpu_ms_per_sample']:.3f} ms (both from their start, set-up included)"
     )
-    ratio = (r["node_cpu_ms_per_sample"] + r["worker_cpu_ms_per_sample"]) / r["baseline_engine_ms_per_sample"]
+    ok_lost, ok_p99, ok_cpu = lost == 0, r["latency_p99_ms"] < 5.0, total_pct < 60.0
     print(
-        f"  baseline (same run): MonitorEngine.process alone {r['baseline_engine_ms_per_sample']:.3f} ms per sample; "
-        f"node and worker CPU per sample / engine alone = {ratio:.2f}"
+        f"  targets (issue 15): 0 lost {verdict(ok_lost)} ({lost}); p99 < 5 ms {verdict(ok_p99)} "
+        f"({r['latency_p99_ms']:.2f} ms); node and helpers < 60 % of one core {verdict(ok_cpu)} ({total_pct:.1f} %)"
+        f": {verdict(ok_lost and ok_p99 and ok_cpu)}"
+    )
+    n = r["replay_samples"]
+    engine_ms = r["replay_engine_cpu_s"] / max(n, 1) * 1e3
+    node_s = r["node_cpu_drained_s"]
+    eig_ms = r["eigvals_cpu_median_ms"]
+    helpers_s = r["helpers_cpu_drained_s"]
+    engine_s = r["replay_engine_cpu_s"]
+    print(
+        f"  engine's share: the {n} samples the listener recorded, replayed after the run through a MonitorEngine in "
+        f"the bench process (stale_before + process, as the node calls them; thread CPU time): {engine_s:.2f} s "
+        f"({engine_ms:.3f} ms per sample) = {engine_s / (node_s + helpers_s) * 100:.0f} % of the "
+        f"{node_s + helpers_s:.2f} s CPU of node and helpers from the first sample to 2.5 s after the publisher's end"
+        + (f" ({engine_s / node_s * 100:.0f} % of the node's alone; a helper does engine work)" if helpers else "")
+    )
+    print(
+        f"  baselines (same run): engine alone {engine_ms:.3f} ms CPU per sample; bare np.linalg.eigvals 48x48 at "
+        f"the stream's speeds {eig_ms:.3f} ms (median CPU, one per 10 replayed samples); node CPU per sample "
+        f"{r['node_cpu_ms_per_sample']:.3f} ms = {r['node_cpu_ms_per_sample'] / engine_ms:.2f} x engine alone = "
+        f"{r['node_cpu_ms_per_sample'] / eig_ms:.2f} bare eigvals; engine alone = {engine_ms / eig_ms:.2f} bare eigvals"
     )
 
 
@@ -258,7 +363,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--executor", choices=("fast", "single", "multi"), default="fast")
-    parser.add_argument("--lookahead", choices=("on", "off"), default="on", help="the node's --lookahead")
+    parser.add_argument(
+        "--lookahead", choices=("default", "on", "off"), default="default",
+        help="the node's --lookahead (default: not passed, the node's own default; on/off need a node that has it)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="also print the figures as JSON")
     parser.add_argument("--listener", metavar="OUT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
