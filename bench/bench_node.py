@@ -342,12 +342,14 @@ def report(r: dict) -> None:
     node_s = r["node_cpu_drained_s"]
     eig_ms = r["eigvals_cpu_median_ms"]
     helpers_s = r["helpers_cpu_drained_s"]
-    engine_s = r["replay_engine_cpu_s"]
+    received = r["samples_received_by_node"]
+    engine_s = engine_ms / 1e3 * received  # the replay's CPU per sample, for the samples the node processed
     print(
         f"  engine's share: the {n} samples the listener recorded, replayed after the run through a MonitorEngine in "
-        f"the bench process (stale_before + process, as the node calls them; thread CPU time): {engine_s:.2f} s "
-        f"({engine_ms:.3f} ms per sample) = {engine_s / (node_s + helpers_s) * 100:.0f} % of the "
-        f"{node_s + helpers_s:.2f} s CPU of node and helpers from the first sample to 2.5 s after the publisher's end"
+        f"the bench process (stale_before + process, as the node calls them; thread CPU time): {engine_ms:.3f} ms "
+        f"per sample, x {received} samples the node processed = {engine_s:.2f} s = "
+        f"{engine_s / (node_s + helpers_s) * 100:.0f} % of the {node_s + helpers_s:.2f} s CPU of node and helpers "
+        "from the first sample to 2.5 s after the publisher's end"
         + (f" ({engine_s / node_s * 100:.0f} % of the node's alone; a helper does engine work)" if helpers else "")
     )
     print(
