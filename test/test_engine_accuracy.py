@@ -10,16 +10,16 @@ these must hold at every sample of every stream below, on the default rotor, 1 k
 
 Tolerances. Frequency: 1e-9 relative. Real part, damping ratio and log decrement: 1e-9 relative plus a
 floor, because the real part of a lightly damped mode is not reproducible to 1e-9 relative between two
-full solves of the same state matrix. Measured with ``python -m test.test_engine_accuracy`` (25 s;
-rotor_monitor's single-threaded OpenBLAS, default kernel) over the speeds of these streams (30-50,
-120-190, 280-310 and 325-355 rad/s, 2,900 speeds): LAPACK dgeev on A^T and on the reversed-order
+full solves of the same state matrix. Measured with ``python -m test.test_engine_accuracy`` (10 s;
+rotor_monitor's single-threaded OpenBLAS, default kernel) over the speeds of these streams (20-26,
+30-50, 120-190, 280-310 and 325-355 rad/s, 3,020 speeds): LAPACK dgeev on A^T and on the reversed-order
 P A P^T, and zgeev on A and on A^T, each against dgeev on A (the reference's driver), disagree in
 Re(lambda) by up to 1.9e-7 of |Re| near the onset (Re = -4e-4 1/s at 339.86 rad/s), 2.7e-9 of |Re| on
-the 2350 rad/s mode at 35.9 rad/s, 1.05e-9 at 306 rad/s and 7.3e-10 at 120-190 rad/s. The part beyond
-1e-9 |Re| is at most 1.26e-12 |lambda| (2.2e-10 1/s on the 154 rad/s root at 339.38 rad/s). Hence
+the 2350 rad/s mode at 35.9 rad/s, 2.4e-9 at 20-26 rad/s, 1.05e-9 at 306 rad/s and 7.3e-10 at 120-190
+rad/s. The part beyond 1e-9 |Re| is at most 1.26e-12 |lambda| (2.2e-10 1/s on the 154 rad/s root at 339.38 rad/s). Hence
 |dRe| <= 1e-9 |Re| + FLOOR |lambda| with FLOOR = 2e-12 (the measured 1.26e-12 rounded up), and the
 floors that follow from it for zeta = -Re/|lambda| (FLOOR) and the log decrement -2 pi Re/f
-(2 pi FLOOR |lambda|/f). Frequencies agree to 1.1e-11 relative there: no floor. (Below 5 rad/s the
+(2 pi FLOOR |lambda|/f). Frequencies agree to 1.7e-11 relative there: no floor. (Below 5 rad/s the
 nearly coincident forward rigid-body pair disagrees by up to 1.5e-9 relative even in frequency; no
 stream goes there.)
 
@@ -567,6 +567,12 @@ def measure_real_part_floor(engine: MonitorEngine, speeds: np.ndarray) -> dict[s
 if __name__ == "__main__":  # python -m test.test_engine_accuracy: the figures of the module docstring
     engine = MonitorEngine(load_config(default_config_path()))
     t0 = time.perf_counter()
-    for lo, hi, step in ((30.0, 50.0, 0.05), (120.0, 190.0, 0.1), (280.0, 310.0, 0.1), (325.0, 355.0, 0.02)):
+    for lo, hi, step in (
+        (20.0, 26.0, 0.05),
+        (30.0, 50.0, 0.05),
+        (120.0, 190.0, 0.1),
+        (280.0, 310.0, 0.1),
+        (325.0, 355.0, 0.02),
+    ):
         print(f"{lo:g}-{hi:g} rad/s:", measure_real_part_floor(engine, np.arange(lo, hi, step)))
     print(f"({time.perf_counter() - t0:.0f} s)")
