@@ -7,6 +7,7 @@ import itertools
 import math
 import pickle
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -260,14 +261,16 @@ def test_default_rotor_standstill_and_slow_roll_are_normal(default_config_path) 
     assert engine.process(3_000_000_000, 2.0 * engine.min_model_speed_rad_s).model_applies
 
 
-def test_default_rotor_solves_exactly_at_sample_speed(default_engine: MonitorEngine) -> None:
+def test_default_rotor_roots_at_the_sample_speed(default_engine: MonitorEngine) -> None:
     engine = fresh(default_engine)
-    state = engine.process(0, 150.0)
+    state = engine.process(0, 150.3)
     assert state.model_applies
-    exact = engine.model.solve(150.0)  # a fresh exact solve, not a table
-    exact_roots = {complex(v) for v in exact.eigenvalues}
+    exact = engine.model.solve(150.3)  # a fresh exact solve, not a table
+    exact_roots = exact.eigenvalues
     assert state.nearest_modes
-    assert all(v.mode.eigenvalue in exact_roots for v in state.nearest_modes)
+    for view in state.nearest_modes:  # interpolated in its speed window, certified to ~1e-11
+        lam = view.mode.eigenvalue
+        assert np.min(np.abs(exact_roots - lam)) <= 1e-10 * abs(lam)
     # nearest the 1x line first
     separations = [v.order_separation_pct for v in state.nearest_modes]
     assert separations == sorted(separations)
@@ -332,21 +335,21 @@ def test_default_rotor_onset_of_instability_just_above_range(default_engine: Mon
     assert unstable.mode is not None and unstable.mode.log_decrement < 0
 
 
-def test_fast_labels_equal_a_full_solve_at_every_sample(default_engine: MonitorEngine) -> None:
-    """Between full solves the engine takes eigenvalues only and inherits whirl and branch labels:
-    check every sample of a noisy run-up against an independent full solve with eigenvectors."""
+def test_window_roots_and_labels_equal_a_full_solve_at_every_sample(default_engine: MonitorEngine) -> None:
+    """The engine interpolates every root in certified speed windows and gives them the window's
+    labels: check every sample of a noisy run-up against an independent full solve with eigenvectors."""
     from rotor_monitor.physics.campbell import assign_branches
 
     engine = fresh(default_engine)
-    fast = 0
-    for stamp, speed in ramp(0.0, 3.0, 140.0, 170.0, rate_hz=100.0, noise=0.3):
-        before = engine._labels
+    solves = engine.spectrum.counts["solves"]
+    samples = list(ramp(0.0, 3.0, 140.0, 170.0, rate_hz=100.0, noise=0.3))
+    for stamp, speed in samples:
         state = engine.process(stamp, speed)
-        fast += before is not None and engine._labels.anchor_speed_rad_s == before.anchor_speed_rad_s
         full = assign_branches(engine.campbell, engine.model.solve(state.speed_filtered_rad_s))
         by_root = {m.branch: m for m in full.modes}
         for view in state.nearest_modes:
             twin = by_root[view.mode.branch]
             assert abs(view.mode.eigenvalue - twin.eigenvalue) <= 1e-9 * abs(twin.eigenvalue)
             assert view.mode.whirl == twin.whirl
-    assert fast > 200  # most samples took the fast path
+    # 30 rad/s of windows of 2 rad/s at NODES solves each: far fewer solves than samples
+    assert engine.spectrum.counts["solves"] - solves < len(samples) / 2

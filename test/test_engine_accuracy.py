@@ -32,9 +32,10 @@ mode of the sample that raised it: its mode is checked against a full solve at `
 Every sample is checked, none skipped: 8,650 samples in the accuracy streams (about 2.5 ms of CPU each,
 engine plus reference) and 800 in the determinism test; about 23 s of CPU for the file.
 
-Today's engine fails one thing, marked xfail(strict=True): it inherits whirl labels between full solves
-2 % of speed apart, so where the whirl of a shown mode changes (branch 3 at 22.905, 44.813 and 305.133
-rad/s) it publishes the old label until its next full solve.
+Labels through whirl changes (branch 3 at 22.905, 44.813 and 305.133 rad/s): the engine before
+issue 15 inherited whirl labels between full solves 2 % of speed apart and published the old label
+for up to 1 rad/s past each change (11-57 samples per stream); a speed window is certified only when
+every root has the same labels at both ends, so a change inside one splits it.
 """
 
 from __future__ import annotations
@@ -407,13 +408,6 @@ def test_pass_through_frequency_crossing_values_and_selection(
     assert_agrees(checker, ("values", "selection"))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="today's engine inherits whirl labels between full solves 2 % of speed apart: branch 3 turns"
-    " from mixed to backward at 44.813 rad/s and is published as mixed until the next full solve"
-    " (44.82-44.97 rad/s in this stream, 9 samples)",
-)
 def test_pass_through_frequency_crossing_labels(runs: dict[str, Run], default_engine: MonitorEngine) -> None:
     """Whirl and branch of every shown mode at every sample of the crossing stream, across the whirl
     changes it passes (found by bisection on the full solve: branch 3 mixed -> backward at 44.813 rad/s)."""
@@ -448,12 +442,6 @@ def test_through_whirl_change_values_and_selection(
     assert_agrees(checker, ("values", "selection"))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="today's engine inherits whirl labels between full solves 2 % of speed apart: branch 3 is"
-    " published with its old whirl for up to 1 rad/s past each change (11-57 samples per stream)",
-)
 @pytest.mark.parametrize(("speed", "direction"), WHIRL_CHANGE_STREAMS)
 def test_through_whirl_change_labels(
     runs: dict[str, Run], default_engine: MonitorEngine, speed: float, direction: float

@@ -23,6 +23,7 @@ from rotor_monitor.engine.margins import (
     band_edges_rad_s,
     required_margin_pct,
 )
+from rotor_monitor.engine.spectrum import Roots, Spectrum, eigvals
 from rotor_monitor.engine.state import (
     Alert,
     Concern,
@@ -35,34 +36,15 @@ from rotor_monitor.engine.state import (
 from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.finite import CHECK_SPEEDS, finite_bearing_sweeps
-from rotor_monitor.physics.modal import modes_from_roots
 from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
-from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, Whirl, value_of
+from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode, value_of
 
 NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
-#: A full solve with eigenvectors (whirl sense, branch by MAC) when the speed moved this fraction
-#: from the last one; in between, the exact eigenvalues at each sample inherit those labels.
-LABEL_REFRESH_REL = 0.02
-#: ... but never closer than this (rad/s): at slow roll 0.5 % would be a full solve every few samples.
-LABEL_REFRESH_ABS = 0.25
-#: ... or when a root moved more than this fraction of its modulus, or the match is ambiguous.
-LABEL_MATCH_RTOL = 0.02
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
 
-try:  # numpy's own LAPACK gufunc behind np.linalg.eigvals, without the wrapper's checks (~10 us)
-    from numpy.linalg import _umath_linalg
-
-    def _eigvals(a: np.ndarray) -> np.ndarray:
-        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
-        return _umath_linalg.eigvals(a, signature="d->D")
-
-except ImportError:  # pragma: no cover - another numpy layout
-
-    def _eigvals(a: np.ndarray) -> np.ndarray:
-        """All eigenvalues (complex) of a finite real square matrix: LAPACK dgeev, as np.linalg.eigvals."""
-        return np.asarray(np.linalg.eigvals(a), dtype=complex)
+_eigvals = eigvals
 
 
 def eigenvalues_at(
@@ -131,99 +113,6 @@ class _Want:
     dwell_s: float = 0.0
 
 
-class _Roots:
-    """The modes (roots with Im > 0) at one speed as arrays, with their whirl and branch labels.
-
-    The hot path works on these arrays; Mode objects are built only for the few modes a state
-    carries (nearest the order lines, least damped, weakest excitable).
-    """
-
-    __slots__ = ("branches", "forward", "indices", "roots", "whirls")
-
-    def __init__(
-        self,
-        indices: np.ndarray,
-        roots: np.ndarray,
-        whirls: tuple[Whirl, ...],
-        branches: tuple[int, ...],
-        forward: np.ndarray | None = None,
-    ) -> None:
-        self.indices = indices  # position of each root in the eigenvalue array of its solve
-        self.roots = roots
-        self.whirls = whirls
-        self.branches = branches
-        if forward is None:
-            forward = np.fromiter((w is Whirl.FORWARD for w in whirls), dtype=bool, count=len(whirls))
-        self.forward = forward  # whirl is FORWARD, per root
-
-    def modes(self, picks: list[int]) -> list[Mode]:
-        """Mode objects (as ``modes_from_roots`` builds them) for the roots at positions ``picks``."""
-        return modes_from_roots(
-            self.indices[picks].tolist(),
-            self.roots[picks],
-            [self.whirls[k] for k in picks],
-            [self.branches[k] for k in picks],
-        )
-
-
-class _LabelledRoots:
-    """Roots (Im > 0) with whirl and branch labels, in the order of the last full solve's modes.
-
-    ``anchor_speed_rad_s`` is that full solve's speed; ``roots`` were found at ``speed_rad_s`` and
-    ``previous`` (speed, roots) at the sample before, for a linear prediction of where they go.
-    """
-
-    __slots__ = (
-        "anchor_speed_rad_s",
-        "branches",
-        "forward",
-        "previous",
-        "real_roots",
-        "roots",
-        "speed_rad_s",
-        "whirls",
-    )
-
-    def __init__(  # noqa: PLR0917
-        self,
-        anchor_speed_rad_s: float,
-        speed_rad_s: float,
-        whirls: tuple[Whirl, ...],
-        branches: tuple[int, ...],
-        roots: np.ndarray,
-        real_roots: int,
-        previous: tuple[float, np.ndarray] | None = None,
-    ) -> None:
-        self.anchor_speed_rad_s = anchor_speed_rad_s
-        self.speed_rad_s = speed_rad_s
-        self.whirls = whirls
-        self.branches = branches
-        self.roots = roots
-        self.real_roots = real_roots
-        self.previous = previous
-        self.forward = np.fromiter((w is Whirl.FORWARD for w in whirls), dtype=bool, count=len(whirls))
-
-    def moved(self, speed: float, roots: np.ndarray) -> _LabelledRoots:
-        """The same labels (and forward mask) with the roots found at ``speed``; this one is the previous."""
-        new = object.__new__(_LabelledRoots)
-        new.anchor_speed_rad_s = self.anchor_speed_rad_s
-        new.speed_rad_s = speed
-        new.whirls = self.whirls
-        new.branches = self.branches
-        new.forward = self.forward
-        new.roots = roots
-        new.real_roots = self.real_roots
-        new.previous = (self.speed_rad_s, self.roots)
-        return new
-
-    def predicted(self, speed: float) -> np.ndarray:
-        if self.previous is None or self.previous[0] == self.speed_rad_s:
-            return self.roots
-        prev_speed, prev_roots = self.previous
-        slope = (self.roots - prev_roots) / (self.speed_rad_s - prev_speed)
-        return self.roots + slope * (speed - self.speed_rad_s)
-
-
 _ARANGES: dict[int, np.ndarray] = {}
 
 
@@ -236,44 +125,6 @@ def _arange(m: int) -> np.ndarray:
         if len(_ARANGES) < 64:
             _ARANGES[m] = out
     return out
-
-
-def _inherit_labels(speed: float, eigenvalues: np.ndarray, ref: _LabelledRoots) -> tuple[_Roots, _LabelledRoots] | None:
-    """Give each root (Im > 0) the labels of its predicted reference root; None when not clear-cut.
-
-    Clear-cut: every root's nearest predicted root is a different one, within LABEL_MATCH_RTOL, and
-    less than half as far as its runner-up. Then this nearest-root matching is also the optimal
-    assignment (each root sits at its row minimum), so no assignment solver is needed.
-    """
-    pos = (eigenvalues.imag > 0).nonzero()[0]
-    m = pos.size
-    # A real matrix's roots come in exact conjugate pairs (LAPACK returns them so): the rest are real.
-    if m != ref.roots.size or eigenvalues.size - 2 * m != ref.real_roots:
-        return None
-    if m == 0:
-        empty = np.zeros(0, dtype=np.intp)
-        return _Roots(empty, np.zeros(0, dtype=complex), (), ()), ref
-    lam = eigenvalues[pos]
-    target = ref.predicted(speed)
-    cost = np.abs(np.subtract.outer(lam, target))
-    cost /= np.abs(target)
-    best = cost.argmin(axis=1)
-    if m > 1 and np.bincount(best, minlength=m).max() > 1:
-        return None
-    rows = _arange(m)
-    matched = cost[rows, best]
-    if matched.max() > LABEL_MATCH_RTOL:
-        return None
-    if m > 1:
-        cost[rows, best] = np.inf
-        if (matched > 0.5 * cost.min(axis=1)).any():
-            return None
-    ordered = np.empty_like(lam)
-    ordered[best] = lam
-    indices = np.empty(m, dtype=np.intp)
-    indices[best] = pos
-    follow = ref.moved(speed, ordered)
-    return _Roots(indices, ordered, ref.whirls, ref.branches, ref.forward), follow
 
 
 class _BandTrack:
@@ -392,7 +243,7 @@ class MonitorEngine:
         self._filtered: float | None = None
         self._stale = False
         self._last_reject_ns: int | None = None
-        self._labels: _LabelledRoots | None = None
+        self.spectrum = Spectrum(self.model, self.campbell, self.min_model_speed_rad_s)
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
         self._lookahead: Any = None  # a lookahead.Lookahead once start_lookahead() succeeded
         #: Called now and then while the engine waits for a worker's result (the node takes newly
@@ -667,7 +518,7 @@ class MonitorEngine:
     def _evaluate(self, stamp: int, raw: float, speed: float, acceleration: float, events: list[Alert]) -> MonitorState:
         mon = self._mon
         wants: dict[tuple[str, ...], _Want] = {}
-        modes: _Roots | None = None
+        modes: Roots | None = None
         bearings: tuple[BearingCoefficients, ...] = ()
         note = ""
         if speed < -mon.reverse_rotation_threshold_rad_s:
@@ -731,40 +582,18 @@ class MonitorEngine:
             samples_rejected=self.samples_rejected,
         )
 
-    def _roots_at(self, speed: float) -> tuple[_Roots, tuple[BearingCoefficients, ...]]:
-        """Roots and bearings at this speed: exact eigenvalues of the state matrix at this speed.
-
-        Whirl sense and branch come from a full solve (eigenvectors, MAC against the Campbell
-        diagram) whenever the speed has moved LABEL_REFRESH_REL (at least LABEL_REFRESH_ABS) from the
-        last one or the roots cannot be matched unambiguously; otherwise each root inherits the labels
-        of its nearest root of that solve, which saves the eigenvectors (about half the cost). Raises
+    def _roots_at(self, speed: float) -> tuple[Roots, tuple[BearingCoefficients, ...]]:
+        """Roots and bearings at this speed: every root from its certified speed window
+        (:mod:`rotor_monitor.engine.spectrum`), or from a labelled full solve at this speed where no
+        window is certified. The bearings are computed at this speed either way. Raises
         ModelNotApplicable.
         """
         coefficients = self.model.bearing_coefficients(speed)
-        ref = self._labels
-        if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= max(
-            LABEL_REFRESH_REL * ref.anchor_speed_rad_s, LABEL_REFRESH_ABS
-        ):
-            ahead = self._lookahead
-            roots = ahead.take(speed, idle=self.on_wait) if ahead is not None else None
-            if roots is None:
-                roots = eigenvalues_at(self.model, speed, coefficients)
-            inherited = _inherit_labels(speed, roots, ref)
-            if inherited is not None:
-                self._labels = inherited[1]
-                return inherited[0], coefficients
+        roots = self.spectrum.roots_at(speed)
+        if roots is not None:
+            return roots, coefficients
         solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed, coefficients))
-        modes = solution.modes
-        indices = np.array([m.index for m in modes], dtype=np.intp)
-        values = solution.eigenvalues[indices]
-        whirls = tuple(m.whirl for m in modes)
-        branches = tuple(m.branch for m in modes)
-        previous = None
-        if ref is not None and ref.branches and ref.branches == branches:
-            previous = (ref.speed_rad_s, ref.roots)  # same branches in the same order: keep the slope
-        labels = _LabelledRoots(speed, speed, whirls, branches, values, len(solution.overdamped), previous)
-        self._labels = labels
-        return _Roots(indices, values, whirls, branches, labels.forward), solution.bearings
+        return Roots.of_solution(solution), solution.bearings
 
     def _proximities(self, speed: float) -> tuple[CriticalProximity, ...]:
         out = []
@@ -896,7 +725,7 @@ class MonitorEngine:
         return None
 
     def _stability_wants(
-        self, speed: float, roots: _Roots, wants: dict[tuple[str, ...], _Want]
+        self, speed: float, roots: Roots, wants: dict[tuple[str, ...], _Want]
     ) -> tuple[float, tuple[ModeView, ...]]:
         """Views of the modes nearest the watched order lines, and the stability alerts they ask for.
 
@@ -910,10 +739,11 @@ class MonitorEngine:
         re, freq = lam.real, lam.imag
         logdec = -2.0 * np.pi * re / freq
         orders = self._orders
+        nearest_order: np.ndarray | None = None
         if orders.size == 1 and speed > 1e-200:  # the common case: one watched order (1x)
             line = orders[0] * speed
             sep = np.abs(freq - line) / line * 100.0
-            nearest_order = np.broadcast_to(orders[0], sep.shape)
+            single = float(orders[0])
         elif orders.size:
             lines = orders * speed
             with np.errstate(over="ignore"):  # a speed of 1e-300 rad/s: inf, as float division gives
@@ -923,21 +753,27 @@ class MonitorEngine:
             nearest_order = orders[pick]
         else:
             sep = np.full(lam.size, math.inf)
-            nearest_order = np.full(lam.size, math.nan)
+            single = math.nan
         by_view = np.lexsort((re, freq, sep))
         least_k = int(np.lexsort((re, freq, logdec))[0])
         shown = by_view[: mon.nearest_modes].tolist()
         excitable = (roots.forward & (sep <= mon.excitation_band_pct)).nonzero()[0]
         weakest_k = -1
-        if excitable.size:
+        if excitable.size == 1:
+            weakest_k = int(excitable[0])
+        elif excitable.size:
             keys = (re[excitable], sep[excitable], freq[excitable], logdec[excitable])
             weakest_k = int(excitable[np.lexsort(keys)[0]])
         wanted = [*shown, least_k] if weakest_k < 0 else [*shown, least_k, weakest_k]
         picks = list(dict.fromkeys(wanted))  # one Mode object per root, shared as before
         mode_of = dict(zip(picks, roots.modes(picks)))
+        seps = sep.tolist()
         nearest = tuple(
             value_of(
-                ModeView, mode=mode_of[k], nearest_order=float(nearest_order[k]), order_separation_pct=float(sep[k])
+                ModeView,
+                mode=mode_of[k],
+                nearest_order=single if nearest_order is None else float(nearest_order[k]),
+                order_separation_pct=seps[k],
             )
             for k in shown
         )

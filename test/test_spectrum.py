@@ -1,0 +1,131 @@
+"""The certified speed windows of rotor_monitor.engine.spectrum against exact eigen-solves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rotor_monitor.config import default_config_path, load_config
+from rotor_monitor.engine import spectrum as spectrum_mod
+from rotor_monitor.engine.engine import MonitorEngine
+from rotor_monitor.engine.spectrum import Spectrum, eigvals
+from rotor_monitor.physics.campbell import assign_branches
+
+
+@pytest.fixture(scope="module")
+def engine() -> MonitorEngine:
+    return MonitorEngine(load_config(default_config_path()))
+
+
+def fresh_spectrum(engine: MonitorEngine) -> Spectrum:
+    return Spectrum(engine.model, engine.campbell, engine.min_model_speed_rad_s)
+
+
+def exact_roots(engine: MonitorEngine, speed: float) -> np.ndarray:
+    values = eigvals(engine.model.state_matrix(speed))
+    return values[values.imag > 0]
+
+
+@pytest.mark.parametrize("speed", [75.3, 150.01, 155.5, 201.7, 296.2])
+def test_every_root_of_a_window_within_1e_10_of_an_exact_solve(engine: MonitorEngine, speed: float) -> None:
+    """All roots (not only the shown ones), at 25 speeds across the window holding ``speed``."""
+    spectrum = fresh_spectrum(engine)
+    assert spectrum.roots_at(speed) is not None
+    window = next(w for w in spectrum._windows.values() if w is not None and w.low <= speed < w.high)
+    for s in np.linspace(window.low, window.high, 25):
+        roots = window.values(float(s))
+        exact = exact_roots(engine, float(s))
+        assert roots.size == exact.size
+        nearest = np.abs(np.subtract.outer(roots, exact)).min(axis=1)
+        assert (nearest <= 1e-10 * np.abs(roots)).all(), (s, (nearest / np.abs(roots)).max())
+        # and each root has its own partner: the matching is a permutation
+        assert len(set(np.abs(np.subtract.outer(roots, exact)).argmin(axis=1).tolist())) == roots.size
+
+
+def test_window_labels_are_those_of_a_full_solve(engine: MonitorEngine) -> None:
+    spectrum = fresh_spectrum(engine)
+    for s in np.linspace(120.0, 190.0, 29).tolist():
+        roots = spectrum.roots_at(s)
+        if roots is None:
+            continue
+        full = assign_branches(engine.campbell, engine.model.solve(s))
+        lam = np.array([m.eigenvalue for m in full.modes])
+        for k, root in enumerate(roots.roots):
+            twin = full.modes[int(np.abs(lam - root).argmin())]
+            assert (roots.whirls[k], roots.branches[k]) == (twin.whirl, twin.branch), (s, root)
+
+
+def test_a_window_is_a_function_of_the_speed_only(engine: MonitorEngine) -> None:
+    """Built in another order, after other windows, or evicted and rebuilt: the same bits."""
+    speeds = [150.3, 151.9, 149.2, 210.0, 150.3]
+    one, two = fresh_spectrum(engine), fresh_spectrum(engine)
+    first = [one.roots_at(s) for s in speeds]
+    for s in (230.0, 99.0, 175.5):
+        two.roots_at(s)
+    second = [two.roots_at(s) for s in reversed(speeds)][::-1]
+    for a, b in zip(first, second):
+        assert a is not None and b is not None
+        assert a.roots.tobytes() == b.roots.tobytes()
+        assert (a.whirls, a.branches, a.indices.tolist()) == (b.whirls, b.branches, b.indices.tolist())
+
+
+def test_no_window_below_the_lowest_model_speed(engine: MonitorEngine) -> None:
+    spectrum = fresh_spectrum(engine)
+    low = engine.min_model_speed_rad_s
+    assert spectrum.roots_at(low * 0.999) is None
+    assert spectrum.counts["solves"] == 0 and spectrum.counts["labelled"] == 0
+
+
+def test_an_uncertified_window_is_split_and_the_engine_solves_exactly_where_none_holds(
+    engine: MonitorEngine, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With a check no interpolation can pass, no window is certified at any level: the engine then
+    gives the labelled full solve's roots at every sample, bit for bit."""
+    monkeypatch.setattr(spectrum_mod, "CHECK_RTOL", 0.0)
+    spectrum = fresh_spectrum(engine)
+    assert spectrum.roots_at(150.3) is None
+    assert spectrum.counts["windows"] == 0
+    levels = spectrum_mod.MAX_LEVEL - spectrum_mod.MIN_LEVEL + 1
+    assert spectrum.counts["failed"] == min(levels, len(spectrum._windows))
+    strict = MonitorEngine(engine.config, model=engine.model)
+    state = strict.process(0, 150.3)
+    full = assign_branches(strict.campbell, strict.model.solve(150.3))
+    exact = {m.eigenvalue for m in full.modes}
+    assert state.nearest_modes and all(v.mode.eigenvalue in exact for v in state.nearest_modes)
+
+
+def test_a_damping_sign_within_the_error_bound_is_solved_exactly(engine: MonitorEngine) -> None:
+    """Near the onset of instability a root's real part crosses zero: where it is within the
+    window's certified error of zero, the window gives nothing and the sample is solved exactly."""
+    onset = engine.instability_onset_rad_s
+    assert 300.0 < onset < 400.0
+    spectrum = fresh_spectrum(engine)
+    spectrum.roots_at(onset)  # builds the window around the onset
+    window = next(w for w in spectrum._windows.values() if w is not None and w.low <= onset < w.high)
+    crossing = int(np.abs(window.values(onset).real).argmin())
+    # the speed where the interpolated real part of that root is zero, by bisection
+    lo, hi = window.low, window.high
+    sign = np.sign(window.values(lo)[crossing].real)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if np.sign(window.values(mid)[crossing].real) == sign:
+            lo = mid
+        else:
+            hi = mid
+    assert window.roots(lo) is None  # |Re| below the bound: not certain
+    away = window.low if abs(window.low - lo) > abs(window.high - lo) else np.nextafter(window.high, 0.0)
+    assert window.roots(float(away)) is not None
+
+
+def test_a_run_up_costs_far_fewer_solves_than_samples(engine: MonitorEngine) -> None:
+    """20 rad/s^2 at 1 kHz through the 1x critical: the eigen-solves the windows needed, counted
+    (deterministic; the time they take is measured in bench/bench_engine.py)."""
+    fresh = MonitorEngine(engine.config, model=engine.model)
+    rng = np.random.default_rng(15)
+    n = 3500
+    speeds = np.linspace(120.0, 190.0, n) + rng.normal(0.0, 0.3, n)
+    for i, s in enumerate(speeds.tolist()):
+        fresh.process(i * 1_000_000, s)
+    counts = fresh.spectrum.counts
+    full_solves = counts["solves"] + 2 * counts["labelled"]  # a labelled solve costs about two
+    assert full_solves < 0.15 * n, counts
