@@ -276,7 +276,12 @@ def test_default_rotor_roots_at_the_sample_speed(default_engine: MonitorEngine) 
     assert separations == sorted(separations)
     assert all(v.mode.branch >= 0 for v in state.nearest_modes)
     assert len(state.bearings) == 2
-    assert state.bearings[0].stiffness_n_m.tolist() == exact.bearings[0].stiffness_n_m.tolist()
+    for mine, theirs in zip(state.bearings, exact.bearings):  # interpolated in the window, certified to 1e-12
+        for a, b in ((mine.stiffness_n_m, theirs.stiffness_n_m), (mine.damping_n_s_m, theirs.damping_n_s_m)):
+            assert np.abs(a - b).max() <= 1e-11 * np.abs(b).max()
+        assert mine.eccentricity_ratio == pytest.approx(theirs.eccentricity_ratio, rel=1e-11)
+        assert (mine.node, mine.model, mine.speed_rad_s) == (theirs.node, theirs.model, theirs.speed_rad_s)
+        assert mine.static_load_n.tolist() == theirs.static_load_n.tolist()
 
 
 # ----------------------------------------------------------------------------- properties

@@ -129,3 +129,65 @@ def test_a_run_up_costs_far_fewer_solves_than_samples(engine: MonitorEngine) -> 
     counts = fresh.spectrum.counts
     full_solves = counts["solves"] + 2 * counts["labelled"]  # a labelled solve costs about two
     assert full_solves < 0.15 * n, counts
+
+
+def test_window_bearings_within_1e_12_of_the_exact_coefficients(engine: MonitorEngine) -> None:
+    """The film bearings' coefficients, interpolated with the roots, against the bearing model itself."""
+    spectrum = fresh_spectrum(engine)
+    checked = 0
+    for s in np.linspace(120.0, 200.0, 161).tolist():
+        found = spectrum.at(s)
+        if found is None:
+            continue
+        bearings = found[1]
+        assert bearings is not None
+        for mine, exact in zip(bearings, engine.model.bearing_coefficients(s)):
+            assert (mine.node, mine.model, mine.speed_rad_s) == (exact.node, exact.model, exact.speed_rad_s)
+            assert mine.static_load_n.tolist() == exact.static_load_n.tolist()
+            for a, b in ((mine.stiffness_n_m, exact.stiffness_n_m), (mine.damping_n_s_m, exact.damping_n_s_m)):
+                assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), s
+            assert mine.damping_n_s_m[0, 1] == mine.damping_n_s_m[1, 0]  # symmetric as the film's
+            assert abs(mine.eccentricity_ratio - exact.eccentricity_ratio) <= 1e-12 * exact.eccentricity_ratio
+            assert abs(mine.attitude_angle_rad - exact.attitude_angle_rad) <= 1e-12 * exact.attitude_angle_rad
+            checked += 1
+    assert checked == 2 * 161
+
+
+def test_linear_bearings_come_out_of_a_window_exactly() -> None:
+    """Constant coefficients (and NaN film fields) are not interpolated: the same bits as the model's."""
+    from test.engine_helpers import pinned_beam_config
+
+    engine = MonitorEngine(pinned_beam_config())
+    spectrum = fresh_spectrum(engine)
+    found = spectrum.at(250.3)
+    assert found is not None and found[1] is not None
+    for mine, exact in zip(found[1], engine.model.bearing_coefficients(250.3)):
+        assert mine.stiffness_n_m.tobytes() == exact.stiffness_n_m.tobytes()
+        assert mine.damping_n_s_m.tobytes() == exact.damping_n_s_m.tobytes()
+        assert np.isnan(mine.eccentricity_ratio) and np.isnan(exact.eccentricity_ratio)
+
+
+def test_windows_built_ahead_in_idle_time_change_no_state(engine: MonitorEngine) -> None:
+    """A caller that spends idle time in work() (the node between samples) gets the same states, bit
+    for bit, as one that never does; and then the samples themselves build (almost) no window."""
+    import pickle
+
+    rng = np.random.default_rng(7)
+    n = 1500
+    speeds = (np.linspace(120.0, 190.0, n) + rng.normal(0.0, 0.3, n)).tolist()  # 47 rad/s^2 at 1 kHz
+    plain = MonitorEngine(engine.config, model=engine.model)
+    idle = MonitorEngine(engine.config, model=engine.model)
+    built_by_samples = 0
+    steps = 0
+    for i, s in enumerate(speeds):
+        a = plain.process(i * 1_000_000, s)
+        before = idle.spectrum.counts["solves"] + idle.spectrum.counts["labelled"]
+        b = idle.process(i * 1_000_000, s)
+        if i > 0:
+            built_by_samples += idle.spectrum.counts["solves"] + idle.spectrum.counts["labelled"] - before
+        assert pickle.dumps(a) == pickle.dumps(b), i
+        for _ in range(2):  # two solves' worth of idle time per sample
+            steps += idle.work()
+    assert steps > 100
+    first = plain.spectrum.counts["solves"] + plain.spectrum.counts["labelled"]
+    assert built_by_samples < 0.1 * first, (built_by_samples, first)

@@ -244,6 +244,7 @@ class MonitorEngine:
         self._stale = False
         self._last_reject_ns: int | None = None
         self.spectrum = Spectrum(self.model, self.campbell, self.min_model_speed_rad_s)
+        self._ahead: tuple[float, ...] = ()  # speeds whose windows idle time may build (work())
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
         self._lookahead: Any = None  # a lookahead.Lookahead once start_lookahead() succeeded
         #: Called now and then while the engine waits for a worker's result (the node takes newly
@@ -442,6 +443,22 @@ class MonitorEngine:
         state["on_wait"] = None
         return state
 
+    def work(self) -> bool:
+        """Spend idle time: one step (about one eigen-solve) of building the speed window next to the
+        last sample's, the way the speed trend heads first; False when there is nothing to build.
+
+        A caller with nothing else to do (the node between samples) calls this; the states do not
+        depend on whether or when it does (a window is a function of the speed only), only the cost
+        of the sample that enters a new window does.
+        """
+        spectrum = self.spectrum
+        if spectrum.work():
+            return True
+        for speed in self._ahead:
+            if spectrum.prepare(speed):
+                return spectrum.work()
+        return False
+
     def _solves_at(self, speed: float) -> bool:
         """Whether a sample at this (filtered) speed gets the model solved: above slow roll, forward."""
         return speed >= self.min_model_speed_rad_s and speed > 0.0
@@ -549,6 +566,7 @@ class MonitorEngine:
             )
 
         proximities = self._proximities(speed) if speed > 0.0 else ()
+        self._ahead = self.spectrum.neighbours(acceleration >= 0.0) if modes is not None else ()
         if modes is not None:
             self._proximity_wants(stamp, speed, acceleration, proximities, wants)
             min_logdec, views = self._stability_wants(speed, modes, wants)
@@ -583,15 +601,15 @@ class MonitorEngine:
         )
 
     def _roots_at(self, speed: float) -> tuple[Roots, tuple[BearingCoefficients, ...]]:
-        """Roots and bearings at this speed: every root from its certified speed window
-        (:mod:`rotor_monitor.engine.spectrum`), or from a labelled full solve at this speed where no
-        window is certified. The bearings are computed at this speed either way. Raises
-        ModelNotApplicable.
+        """Roots and bearings at this speed: every root (and the bearings) from its certified speed
+        window (:mod:`rotor_monitor.engine.spectrum`), or from a labelled full solve at this speed
+        where no window is certified. Raises ModelNotApplicable.
         """
+        found = self.spectrum.at(speed)
+        if found is not None:
+            roots, bearings = found
+            return roots, bearings if bearings is not None else self.model.bearing_coefficients(speed)
         coefficients = self.model.bearing_coefficients(speed)
-        roots = self.spectrum.roots_at(speed)
-        if roots is not None:
-            return roots, coefficients
         solution = campbell_mod.assign_branches(self.campbell, self.model.solve(speed, coefficients))
         return Roots.of_solution(solution), solution.bearings
 

@@ -26,14 +26,15 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics import campbell as campbell_mod
-from rotor_monitor.physics.types import ModalSolution, Mode, Whirl, value_of
+from rotor_monitor.physics.modal import DEGENERATE_RTOL
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, value_of
 
 if TYPE_CHECKING:  # pragma: no cover
     from rotor_monitor.physics.campbell import CampbellResult
@@ -56,8 +57,9 @@ ERROR_FLOOR_REL = 1e-13
 #: Matching the roots of neighbouring nodes: nearest predicted root within this fraction of its
 #: modulus, and less than half as far as the runner-up.
 MATCH_RTOL = 0.02
-#: Roots closer than this fraction of their modulus anywhere in a window: not certified there.
-SEPARATION_RTOL = 1e-4
+#: Roots closer than this fraction of their modulus anywhere in a window (a repeated root, whose whirl
+#: the full solve calls degenerate): not certified there.
+SEPARATION_RTOL = DEGENERATE_RTOL
 MAX_WINDOWS = 512  # cached windows (and failures); eviction only costs a rebuild
 MAX_SOLUTIONS = 64  # cached labelled solves (window ends are shared by neighbours and levels)
 
@@ -120,20 +122,21 @@ class Roots:
     def modes(self, picks: list[int]) -> list[Mode]:
         """Mode objects for the roots at positions ``picks`` (scalar math: a state needs a handful)."""
         out = []
-        roots, indices, whirls, branches = self.roots, self.indices, self.whirls, self.branches
-        for k in picks:
-            lam = complex(roots[k])
+        values = self.roots[picks].tolist()
+        indices = self.indices[picks].tolist()
+        whirls, branches = self.whirls, self.branches
+        for k, lam, index in zip(picks, values, indices):
             re, im = lam.real, lam.imag
             out.append(
                 value_of(
                     Mode,
-                    index=int(indices[k]),
+                    index=index,
                     eigenvalue=lam,
                     frequency_rad_s=im,
                     damping_ratio=-re / abs(lam),
                     log_decrement=-_TWO_PI * re / im,
                     whirl=whirls[k],
-                    branch=int(branches[k]),
+                    branch=branches[k],
                 )
             )
         return out
@@ -142,9 +145,17 @@ class Roots:
 class Window:
     """A certified window [low, high) of speed (rad/s): every root as a Chebyshev series in speed."""
 
-    __slots__ = ("bound", "coefficients", "half", "high", "labels", "low", "mid")
+    __slots__ = ("bearings", "bound", "coefficients", "half", "high", "labels", "low", "mid")
 
-    def __init__(self, low: float, high: float, coefficients: np.ndarray, labels: Roots, bound: np.ndarray) -> None:
+    def __init__(  # noqa: PLR0917
+        self,
+        low: float,
+        high: float,
+        coefficients: np.ndarray,
+        labels: Roots,
+        bound: np.ndarray,
+        bearings: BearingSeries | None = None,
+    ) -> None:
         self.low = low
         self.high = high
         self.mid = 0.5 * (low + high)
@@ -152,23 +163,123 @@ class Window:
         self.coefficients = coefficients  # (NODES, m): root r at x is sum_k T_k(x) coefficients[k, r]
         self.labels = labels  # indices, whirls, branches (and the roots at the low end)
         self.bound = bound  # (m,) certified absolute error of each interpolated root
+        self.bearings = bearings  # the bearing coefficients over the window, if certified too
 
-    def values(self, speed: float) -> np.ndarray:
-        """Every root (Im > 0) at this speed, in the order of the labels."""
+    def basis(self, speed: float) -> np.ndarray:
+        """T_0 .. T_{NODES-1} at this speed's place in the window."""
         x = (speed - self.mid) / self.half
         t = [1.0, x]
         two_x = 2.0 * x
         for _ in range(NODES - 2):
             t.append(two_x * t[-1] - t[-2])
-        return np.array(t) @ self.coefficients
+        return np.array(t)
 
-    def roots(self, speed: float) -> Roots | None:
+    def values(self, speed: float) -> np.ndarray:
+        """Every root (Im > 0) at this speed, in the order of the labels."""
+        return self.basis(speed) @ self.coefficients
+
+    def roots(self, speed: float, basis: np.ndarray | None = None) -> Roots | None:
         """The labelled roots at this speed; None where a root's damping sign is not certain."""
-        values = self.values(speed)
+        values = (self.basis(speed) if basis is None else basis) @ self.coefficients
         if (np.abs(values.real) <= self.bound).any():
             return None
         labels = self.labels
         return Roots(labels.indices, values, labels.whirls, labels.branches, labels.forward)
+
+
+#: Bearing coefficients as one row per speed: eccentricity ratio, attitude angle, K (4), C (4).
+_PER_BEARING = 10
+#: Certified when, at the window's ends and centre, every interpolated coefficient is within this
+#: fraction of its matrix's (or its own) largest value over the window.
+BEARING_RTOL = 1e-12
+
+
+def _bearing_row(bearings: Sequence[BearingCoefficients]) -> np.ndarray:
+    row = np.empty(_PER_BEARING * len(bearings))
+    for i, b in enumerate(bearings):
+        k = _PER_BEARING * i
+        row[k] = b.eccentricity_ratio
+        row[k + 1] = b.attitude_angle_rad
+        row[k + 2 : k + 6] = b.stiffness_n_m.ravel()
+        row[k + 6 : k + 10] = b.damping_n_s_m.ravel()
+    return row
+
+
+class BearingSeries:
+    """The bearings' coefficients over a window: columns that vary as Chebyshev series, columns that
+    do not (a linear bearing, NaN for models without a film, a symmetric damping term) as they are."""
+
+    __slots__ = ("coefficients", "constant", "copies", "meta", "varying")
+
+    def __init__(self, meta: tuple, constant: np.ndarray, varying: np.ndarray, coefficients: np.ndarray, copies):
+        self.meta = meta  # per bearing: node, model, static load (as the exact coefficients carry them)
+        self.constant = constant
+        self.varying = varying
+        self.coefficients = coefficients
+        self.copies = copies  # (column, column it equals at every node)
+
+    @classmethod
+    def fit(
+        cls, template: Sequence[BearingCoefficients], rows: np.ndarray, checked: list[np.ndarray]
+    ) -> BearingSeries | None:
+        """From the rows at the NODES nodes, certified against the rows at the ends and centre (None if not)."""
+        first = rows[0]
+        same = (rows == first) | (np.isnan(rows) & np.isnan(first))
+        constant_cols = same.all(axis=0)
+        copies = []
+        for j in range(rows.shape[1]):
+            for k in range(j):
+                if not constant_cols[j] and (rows[:, j] == rows[:, k]).all():
+                    copies.append((j, k))
+                    break
+        copied = {j for j, _ in copies}
+        varying = np.array([j for j in range(rows.shape[1]) if not constant_cols[j] and j not in copied], dtype=np.intp)
+        sub = rows[:, varying]
+        if not np.isfinite(sub).all():
+            return None
+        coefficients = _FROM_VALUES @ sub
+        scale = np.abs(rows).max(axis=0)
+        for i in range(len(template)):  # K and C entries: relative to their matrix's largest
+            k = _PER_BEARING * i
+            scale[k + 2 : k + 6] = scale[k + 2 : k + 6].max()
+            scale[k + 6 : k + 10] = scale[k + 6 : k + 10].max()
+        for x, row in zip(_CHECK_X, checked):
+            t = np.polynomial.chebyshev.chebvander(np.array([x]), NODES - 1)[0]
+            error = np.abs(t @ coefficients - row[varying])
+            if not (error <= BEARING_RTOL * scale[varying]).all():
+                return None
+            unchanged = (row == first) | (np.isnan(row) & np.isnan(first))
+            if not unchanged[constant_cols].all() or any(row[j] != row[k] for j, k in copies):
+                return None
+        meta = tuple((b.node, b.model, b.static_load_n) for b in template)
+        constant = first.copy()
+        coefficients.setflags(write=False)
+        return cls(meta, constant, varying, coefficients, tuple(copies))
+
+    def at(self, speed: float, basis: np.ndarray) -> tuple[BearingCoefficients, ...]:
+        """The bearings' coefficients at this speed (``basis``: the window's T_k there)."""
+        row = self.constant.copy()
+        row[self.varying] = basis @ self.coefficients
+        for j, k in self.copies:
+            row[j] = row[k]
+        row.setflags(write=False)
+        out = []
+        for i, (node, model, load) in enumerate(self.meta):
+            k = _PER_BEARING * i
+            out.append(
+                value_of(
+                    BearingCoefficients,
+                    node=node,
+                    model=model,
+                    speed_rad_s=speed,
+                    static_load_n=load,
+                    eccentricity_ratio=float(row[k]),
+                    attitude_angle_rad=float(row[k + 1]),
+                    stiffness_n_m=row[k + 2 : k + 6].reshape(2, 2),
+                    damping_n_s_m=row[k + 6 : k + 10].reshape(2, 2),
+                )
+            )
+        return tuple(out)
 
 
 class Spectrum:
@@ -186,36 +297,121 @@ class Spectrum:
         # where the nearest Campbell grid speed (hence the branch reference) changes
         self._switches = 0.5 * (grid[1:] + grid[:-1])
         self.counts = {"windows": 0, "failed": 0, "solves": 0, "labelled": 0}
+        self._pending: Iterator[None] | None = None  # a build in progress (prepare / work)
+        self._pending_keys: set[tuple[int, int]] = set()
+        self.last_window: Window | None = None  # the window of the last :meth:`at`
+        self._last_level = 0  # the level its lookup started from
 
     # ------------------------------------------------------------------ per sample
 
+    def at(self, speed: float) -> tuple[Roots, tuple[BearingCoefficients, ...] | None] | None:
+        """The labelled roots at this speed from its certified window, with the bearings if the window
+        certified them too; None where no window is certified or a damping sign is not certain."""
+        window = self.last_window
+        level = _start_level(speed)
+        if window is None or not (window.low <= speed < window.high and level == self._last_level):
+            # (the same start level and a window holding both speeds: the same windows above it failed)
+            window = self.window(speed)
+            self.last_window, self._last_level = window, level
+        if window is None:
+            return None
+        basis = window.basis(speed)
+        roots = window.roots(speed, basis)
+        if roots is None:
+            return None
+        return roots, (window.bearings.at(speed, basis) if window.bearings is not None else None)
+
     def roots_at(self, speed: float) -> Roots | None:
-        """The labelled roots at this speed from a certified window, or None (solve it exactly)."""
-        level = min(max(math.frexp(WINDOW_REL * speed)[1] - 1, MIN_LEVEL), MAX_LEVEL)
+        """The labelled roots at this speed (see :meth:`at`)."""
+        found = self.at(speed)
+        return None if found is None else found[0]
+
+    def window(self, speed: float) -> Window | None:
+        """The certified window holding this speed at the widest level that certifies, built if need be."""
         windows = self._windows
-        while level >= MIN_LEVEL:
-            width = math.ldexp(1.0, level)
-            key = (level, math.floor(speed / width))
+        for key in _keys(speed):
+            if key not in windows:
+                break
+            if windows[key] is not None:
+                return windows[key]
+        else:
+            return None  # every level tried, none certifies
+        if self._pending is not None and not self._pending_keys.isdisjoint(_keys(speed)):
+            self.finish()  # the build in progress is this one's: complete it rather than start again
+        return _drive(self._window_steps(speed))
+
+    # ------------------------------------------------------------------ building ahead
+
+    def neighbours(self, rising: bool) -> tuple[float, ...]:
+        """Speeds just outside the last window, the one the speed heads for first: what to prepare."""
+        window = self.last_window
+        if window is None:
+            return ()
+        above, below = window.high, math.nextafter(window.low, 0.0)
+        return (above, below) if rising else (below, above)
+
+    def ready(self, speed: float) -> bool:
+        """Whether :meth:`window` at this speed would build nothing."""
+        windows = self._windows
+        for key in _keys(speed):
+            if key not in windows:
+                return False
+            if windows[key] is not None:
+                return True
+        return True
+
+    def prepare(self, speed: float) -> bool:
+        """Start building the window of this speed in steps (:meth:`work`), unless it is there or a build
+        is already in progress; True if one was started. The window is the same whenever it is built."""
+        if self._pending is not None or self.ready(speed):
+            return False
+        self._pending = self._window_steps(speed)
+        self._pending_keys = set(_keys(speed))
+        return True
+
+    def work(self) -> bool:
+        """One step (about one eigen-solve) of the build in progress; False when there is none."""
+        pending = self._pending
+        if pending is None:
+            return False
+        try:
+            next(pending)
+        except StopIteration:
+            self._pending = None
+        except Exception:  # the sample that needs this window meets the error itself, in its own solve
+            self._pending = None
+        return True
+
+    def finish(self) -> None:
+        """Complete the build in progress, if any."""
+        while self.work():
+            pass
+
+    # ------------------------------------------------------------------ building
+
+    def _window_steps(self, speed: float) -> Iterator[None]:
+        """Build (yielding before each solve) and cache the windows :meth:`window` needs; its result."""
+        windows = self._windows
+        for key in _keys(speed):
             if key in windows:
                 window = windows[key]
             else:
+                width = math.ldexp(1.0, key[0])
                 low = key[1] * width
-                window = self._build(low, low + width)
+                window = yield from self._build(low, low + width)
                 windows[key] = window
                 if len(windows) > MAX_WINDOWS:
                     windows.popitem(last=False)
             if window is not None:
-                return window.roots(speed)
-            level -= 1
+                return window
         return None
 
-    # ------------------------------------------------------------------ building
-
-    def _labelled(self, speed: float) -> ModalSolution | None:
+    def _labelled(self, speed: float) -> Iterator[None]:
         """The full solve at this speed with Campbell branch ids (cached); None where it does not apply."""
         solutions = self._solutions
         if speed in solutions:
             return solutions[speed]
+        yield
         try:
             solution: ModalSolution | None = campbell_mod.assign_branches(self.campbell, self.model.solve(speed))
         except ModelNotApplicable:
@@ -226,27 +422,29 @@ class Spectrum:
             solutions.popitem(last=False)
         return solution
 
-    def _eigenvalues(self, speed: float) -> np.ndarray:
+    def _eigenvalues(self, speed: float) -> tuple[np.ndarray, tuple[BearingCoefficients, ...]]:
+        """Eigenvalues (unordered) and the bearings at this speed (ModelNotApplicable)."""
         self.counts["solves"] += 1
-        return eigvals(self.model.state_matrix(speed))
+        bearings = self.model.bearing_coefficients(speed)
+        return eigvals(self.model.state_matrix(speed, bearings)), bearings
 
-    def _build(self, low: float, high: float) -> Window | None:
-        """The window [low, high) if it can be certified, else None."""
+    def _build(self, low: float, high: float) -> Iterator[None]:
+        """The window [low, high) if it can be certified, else None (yielding before each solve)."""
         if low < self.min_speed_rad_s or low <= 0.0 or not math.isfinite(high):
             return None
         inside = np.count_nonzero((self._switches > low) & (self._switches < high))
         window = None
         if inside <= 1:  # labels equal at both ends and the centre then hold in between
             try:
-                window = self._certify(low, high)
+                window = yield from self._certify(low, high)
             except ModelNotApplicable:
                 window = None
         self.counts["windows" if window is not None else "failed"] += 1
         return window
 
-    def _certify(self, low: float, high: float) -> Window | None:
+    def _certify(self, low: float, high: float) -> Iterator[None]:
         mid, half = 0.5 * (low + high), 0.5 * (high - low)
-        ends = [self._labelled(low), self._labelled(high)]
+        ends = [(yield from self._labelled(low)), (yield from self._labelled(high))]
         if ends[0] is None or ends[1] is None:
             return None
         first = Roots.of_solution(ends[0])
@@ -257,13 +455,18 @@ class Spectrum:
         speeds.insert(NODES // 2, mid)
         track = _Track(low, first.roots)
         values = []
+        bearing_rows = []
         for speed in speeds:
-            roots = _positive(self._eigenvalues(speed), m, real_count)
+            yield
+            eigenvalues, bearings = self._eigenvalues(speed)
+            bearing_rows.append(_bearing_row(bearings))
+            roots = _positive(eigenvalues, m, real_count)
             matched = track.follow(speed, roots) if roots is not None else None
             if matched is None:
                 return None
             values.append(matched)
         centre = values.pop(NODES // 2)
+        centre_bearings = bearing_rows.pop(NODES // 2)
         last = Roots.of_solution(ends[1])
         if len(ends[1].overdamped) != real_count:
             return None
@@ -275,9 +478,9 @@ class Spectrum:
         ):
             return None  # a label changes inside the window
         checks = [first.roots, centre, last.roots[order]]
-        if track.closest < SEPARATION_RTOL:
-            return None
         coefficients = _FROM_VALUES @ np.array(values)  # (NODES, m)
+        if min(track.closest, _closest_between(coefficients)) <= SEPARATION_RTOL:
+            return None
         misfit = np.zeros(m)
         for x, exact in zip(_CHECK_X, checks):
             t = np.polynomial.chebyshev.chebvander(np.array([x]), NODES - 1)[0]
@@ -294,7 +497,31 @@ class Spectrum:
         bound = np.maximum(SAFETY * misfit, ERROR_FLOOR_REL) * scale
         bound.setflags(write=False)
         coefficients.setflags(write=False)
-        return Window(low, high, coefficients, first, bound)
+        checked = [_bearing_row(ends[0].bearings), centre_bearings, _bearing_row(ends[1].bearings)]
+        bearings = BearingSeries.fit(ends[0].bearings, np.array(bearing_rows), checked)
+        return Window(low, high, coefficients, first, bound, bearings)
+
+
+def _start_level(speed: float) -> int:
+    """The widest level tried at this speed: the largest power of 2 rad/s below WINDOW_REL of it."""
+    return min(max(math.frexp(WINDOW_REL * speed)[1] - 1, MIN_LEVEL), MAX_LEVEL)
+
+
+def _keys(speed: float) -> Iterator[tuple[int, int]]:
+    """The windows holding this speed, widest (about WINDOW_REL of it) first: (level, index)."""
+    level = _start_level(speed)
+    while level >= MIN_LEVEL:
+        yield level, math.floor(speed / math.ldexp(1.0, level))
+        level -= 1
+
+
+def _drive(steps: Iterator[None]) -> Window | None:
+    """Run a build to its end; its result."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value
 
 
 def _positive(eigenvalues: np.ndarray, m: int, real_count: int) -> np.ndarray | None:
@@ -349,6 +576,26 @@ def _closest(roots: np.ndarray) -> float:
     d = np.abs(np.subtract.outer(roots, roots))
     np.fill_diagonal(d, np.inf)
     return float((d.min(axis=1) / np.abs(roots)).min())
+
+
+_FINE = np.polynomial.chebyshev.chebvander(np.linspace(-1.0, 1.0, 65), NODES - 1)
+
+
+def _closest_between(coefficients: np.ndarray) -> float:
+    """A lower bound of how close two interpolated roots come anywhere in the window, relative to the
+    smaller modulus: on 64 sub-intervals, the smaller end distance less the change across it."""
+    roots = _FINE @ coefficients  # (65, m)
+    m = roots.shape[1]
+    if m < 2:
+        return math.inf
+    diff = roots[:, :, None] - roots[:, None, :]
+    size = np.abs(roots)
+    scale = np.minimum(size[:, :, None], size[:, None, :])
+    distance = np.abs(diff) / scale
+    change = np.abs(np.diff(diff, axis=0)) / np.minimum(scale[1:], scale[:-1])
+    bound = np.minimum(distance[1:], distance[:-1]) - change
+    bound[:, np.arange(m), np.arange(m)] = np.inf
+    return float(bound.min())
 
 
 def _match(values: np.ndarray, target: np.ndarray) -> list[int] | None:
