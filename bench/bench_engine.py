@@ -58,44 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"ratio (median engine / median eigvals): {np.median(engine_t) / np.median(eigvals_t):.2f}")
     mean = float(np.mean(engine_t))
     print(f"mean engine {mean * 1e6:.1f} us per sample = {1 / mean:,.0f} samples/s on one core")
-    backlog(config, speeds, stamps)
     return 0
-
-
-def backlog(config: object, speeds: np.ndarray, stamps: np.ndarray, batch: int = 8, repeats: int = 3) -> None:
-    """A backlog worked off in batches of ``batch`` samples, with the lookahead worker solving ahead
-    (as the node does after a busy moment) and without it (baseline, same samples, same run)."""
-    samples = list(zip(stamps.tolist(), speeds.tolist()))
-    inline_s, ahead_s, counts = [], [], {}
-    for _ in range(repeats):
-        plain = MonitorEngine(config)
-        t0 = time.perf_counter()
-        for sample in samples:
-            plain.process(*sample)
-        inline_s.append(time.perf_counter() - t0)
-        engine = MonitorEngine(config)
-        why = engine.start_lookahead()
-        if why:
-            print(f"backlog: no lookahead worker ({why})")
-            return
-        try:
-            t0 = time.perf_counter()
-            for i in range(0, len(samples), batch):
-                chunk = samples[i : i + batch]
-                engine.solve_ahead(chunk, skip=1)
-                for sample in chunk:
-                    engine.process(*sample)
-            ahead_s.append(time.perf_counter() - t0)
-            counts = engine.lookahead_counts()
-        finally:
-            engine.close()
-    n = len(samples)
-    inline_ms, ahead_ms = float(np.median(inline_s)) / n * 1e3, float(np.median(ahead_s)) / n * 1e3
-    print(
-        f"backlog in batches of {batch}, lookahead worker solving ahead: {ahead_ms * 1e3:.1f} us per sample "
-        f"({1 / ahead_ms * 1e3:,.0f} samples/s; worker took {counts.get('hits', 0)} of {n}); the same samples "
-        f"inline: {inline_ms * 1e3:.1f} us (median of {repeats}); ratio {ahead_ms / inline_ms:.2f}"
-    )
 
 
 if __name__ == "__main__":

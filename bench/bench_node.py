@@ -38,6 +38,32 @@ from rotor_monitor.ros.dds_env import with_dds_env
 REPO = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 CLI = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
+#: The node: ``rotor-monitor run`` with MonitorEngine.process timed in the node's own thread (two
+#: time.thread_time calls, about 1 us a sample), so that the engine's share of the node's CPU between
+#: its first and its last sample is measured where it runs, not guessed from the baseline.
+NODE_CLI = """
+import atexit, sys, time
+from rotor_monitor.engine.engine import MonitorEngine
+plain = MonitorEngine.process
+acc = {"engine_s": 0.0, "n": 0, "first": None, "last": None}
+def process(self, stamp_ns, speed):
+    t0 = time.thread_time()
+    result = plain(self, stamp_ns, speed)
+    acc["engine_s"] += time.thread_time() - t0
+    acc["n"] += 1
+    acc["last"] = (time.process_time(), acc["engine_s"], acc["n"])
+    if acc["first"] is None:
+        acc["first"] = acc["last"]
+    return result
+MonitorEngine.process = process
+def report():
+    if acc["first"] is not None:
+        (c0, e0, n0), (c1, e1, n1) = acc["first"], acc["last"]
+        sys.stderr.write(f"ENGINE_SHARE {c1 - c0!r} {e1 - e0!r} {n1 - n0}\\n")
+atexit.register(report)
+from rotor_monitor.cli import main
+sys.exit(main())
+"""
 INSIDE = "ROTOR_MONITOR_BENCH_INSIDE"
 _STAMP = struct.Struct("<iI")
 
@@ -109,7 +135,7 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, round(q / 100 * (len(ordered) - 1)))]
 
 
-def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") -> dict:
+def bench(seconds: float, rate_hz: float, executor: str) -> dict:
     import psutil
 
     env = {**with_dds_env(os.environ), "PYTHONUNBUFFERED": "1"}
@@ -134,7 +160,7 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
     try:
         baseline_ms = engine_baseline()
         node = start(
-            [PYTHON, "-c", CLI, "run", "--executor", executor, "--lookahead", lookahead, "--ros-args",
+            [PYTHON, "-c", NODE_CLI, "run", "--executor", executor, "--ros-args",
              "-p", "speed_type:=sensor_msgs/msg/JointState", "-p", "joint_name:=pump_shaft"],
             "node",
         )  # fmt: skip
@@ -151,7 +177,7 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
             "sim",
         )  # fmt: skip
         ps = psutil.Process(node.pid)
-        workers = ps.children(recursive=True)  # the engine's lookahead worker
+        workers = ps.children(recursive=True)  # helper processes of the node (none expected)
         ps.cpu_percent(None)
         cpu_start = ps.cpu_times()
         workers_start = [w.cpu_times() for w in workers]
@@ -185,11 +211,12 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
         cpu_s = (cpu_end.user + cpu_end.system) - (cpu_start.user + cpu_start.system)
         worker_s = sum((b.user + b.system) - (a.user + a.system) for a, b in zip(workers_start, workers_end))
         received = int(node_input.get("samples_received", -1))
+        share = (work / "node.err").read_text(errors="replace").split("ENGINE_SHARE ")
+        node_s, engine_s, between = (float(v) for v in share[1].split()[:3]) if len(share) > 1 else (math.nan,) * 3
         return {
             "seconds": seconds,
             "rate_hz": rate_hz,
             "executor": executor,
-            "lookahead": lookahead,
             "samples_published": published,
             "samples_received_by_node": received,
             "states_published": int(node_input.get("states_published", -1)),
@@ -208,6 +235,8 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
             "publisher_cpu_ms_per_sample": others_cpu.get("publisher", math.nan) / max(published, 1) * 1e3,
             "listener_cpu_ms_per_sample": others_cpu.get("listener", math.nan) / max(published, 1) * 1e3,
             "baseline_engine_ms_per_sample": baseline_ms,
+            "in_node_cpu_ms_per_sample": node_s / between * 1e3,
+            "in_node_engine_ms_per_sample": engine_s / between * 1e3,
             "node_exit_code": node_rc,
             "publisher_summary": sim_err.strip().splitlines()[-1] if sim_err.strip() else "",
         }
@@ -221,7 +250,7 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "on") 
 
 def report(r: dict) -> None:
     drops = r["samples_published"] - r["states_received"]
-    head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}, lookahead {r['lookahead']}"
+    head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}"
     print(f"bench_node: {head}")
     print(f"  publisher: {r['publisher_summary']}")
     print(
@@ -239,8 +268,8 @@ def report(r: dict) -> None:
         f"(max {r['node_rss_max_mib']:.1f})"
     )
     print(
-        f"  lookahead worker processes {r['workers']}: {r['worker_cpu_ms_per_sample']:.3f} ms CPU per sample; node and "
-        f"worker together {r['node_cpu_ms_per_sample'] + r['worker_cpu_ms_per_sample']:.3f} ms"
+        f"  helper processes of the node {r['workers']}: {r['worker_cpu_ms_per_sample']:.3f} ms CPU per sample; "
+        f"node and helpers together {r['node_cpu_ms_per_sample'] + r['worker_cpu_ms_per_sample']:.3f} ms"
     )
     print(
         f"  the other processes on the same 2 cores: publisher {r['publisher_cpu_ms_per_sample']:.3f} ms CPU per "
@@ -249,7 +278,16 @@ def report(r: dict) -> None:
     ratio = (r["node_cpu_ms_per_sample"] + r["worker_cpu_ms_per_sample"]) / r["baseline_engine_ms_per_sample"]
     print(
         f"  baseline (same run): MonitorEngine.process alone {r['baseline_engine_ms_per_sample']:.3f} ms per sample; "
-        f"node and worker CPU per sample / engine alone = {ratio:.2f}"
+        f"node and helpers CPU per sample / engine alone = {ratio:.2f}"
+    )
+
+    rest = r["in_node_cpu_ms_per_sample"] - r["in_node_engine_ms_per_sample"]
+    print(
+        f"  inside the node, first to last sample: {r['in_node_cpu_ms_per_sample']:.3f} ms CPU per sample, of which "
+        f"the engine {r['in_node_engine_ms_per_sample']:.3f} ms "
+        f"({100 * r['in_node_engine_ms_per_sample'] / r['in_node_cpu_ms_per_sample']:.0f} %) and the rest "
+        f"(ROS, DDS, recording, encoding, timers) {rest:.3f} ms = {rest * r['rate_hz'] / 10:.0f} % of a core at "
+        f"{r['rate_hz']:g} Hz"
     )
 
 
@@ -258,7 +296,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--executor", choices=("fast", "single", "multi"), default="fast")
-    parser.add_argument("--lookahead", choices=("on", "off"), default="on", help="the node's --lookahead")
     parser.add_argument("--json", action="store_true", help="also print the figures as JSON")
     parser.add_argument("--listener", metavar="OUT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -271,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         script = 'mount -t tmpfs tmpfs /dev/shm && ip link set lo up && exec "$0" "$@"'
         cmd = ["unshare", "-n", "-m", "--propagation", "private", "bash", "-c", script, PYTHON, __file__]
         return subprocess.call([*cmd, *(argv if argv is not None else sys.argv[1:])], env={**os.environ, INSIDE: "1"})
-    result = bench(args.seconds, args.rate_hz, args.executor, args.lookahead)
+    result = bench(args.seconds, args.rate_hz, args.executor)
     report(result)
     if args.json:
         print(json.dumps(result))

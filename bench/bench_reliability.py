@@ -91,10 +91,6 @@ def table(figures: dict, baseline_hz: float) -> list[tuple[str, str, str, str]]:
                      " / ".join(f"{t['p50']:.1f}" for t in thirds) + " ms",
                      "no growth" if growth < 1.5 else f"grows x{growth:.1f}"))  # fmt: skip
         rows.append(("load", "node CPU (median of 1 s samples)", f"{load['cpu_median_pct']:.0f} % of one core", ""))
-        worker_rss = load.get("worker_rss_mib") or []
-        if worker_rss:
-            worker = f"CPU {load['worker_cpu_median_pct']:.0f} % of one core; RSS {worker_rss[0]:.1f} -> "
-            rows.append(("load", "the node's lookahead worker", f"{worker}{worker_rss[-1]:.1f} MiB", ""))
         rows.append(("load", "baseline: engine alone, same run",
                      f"{baseline_hz:.0f} samples/s; node sustained {node_hz:.0f}/s (ratio {node_hz / baseline_hz:.2f})",
                      ""))  # fmt: skip

@@ -348,5 +348,6 @@ def test_replay_diagnostics_of_a_foreign_bag_with_a_silence(tmp_path):
     bad = [(t, s) for t, s in inputs if t >= 10.5 and "bad speed samples" in s.message]
     assert bad and bad[0][0] == 10.5 and int(bad[0][1].level) == 1, [(t, s.message) for t, s in inputs]
     values = {kv.key: kv.value for kv in bad[0][1].values}
-    assert values["bad_nan"] == "1" and values["lag_max_s"] == "nan" and values["lookahead_worker"] == "off"
+    assert values["bad_nan"] == "1" and values["lag_max_s"] == "nan"
     assert values["subscription_recreated"] == "0"  # a replay has no subscription: the node's key, its value
+    assert "lookahead_worker" not in values and "samples_solved_ahead" not in values  # keys of the removed worker

@@ -39,15 +39,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     parser.add_argument(
-        "--lookahead",
-        choices=("on", "off"),
-        default="on",
-        help=(
-            "on (default): a worker process solves the eigenvalues of queued speed samples ahead while the node"
-            " handles the current one (the same states, bit for bit); off: every sample solved in the node"
-        ),
-    )
-    parser.add_argument(
         "--list-parameters", action="store_true", help="print the node's parameters with defaults and exit"
     )
     parser.set_defaults(func=run)
@@ -113,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
             # The first node creates the process's DDS participant: with ports no SIGKILLed predecessor had.
             with own_participant_id() as participant:
                 for namespace in pumps or [None]:
-                    nodes.append(RotorMonitorNode(namespace=namespace, lookahead=args.lookahead == "on"))
+                    nodes.append(RotorMonitorNode(namespace=namespace))
             nodes[0].get_logger().info(f"DDS participant ID {participant.text()}")
             if not rclpy.ok():  # SIGINT/SIGTERM while the nodes were made: the shutdown asked for
                 return 0

@@ -154,7 +154,7 @@ class SessionDiagnostics:
         """The four statuses now; starts the next reporting period (rates, lag percentiles).
 
         ``recording``: a recorder status (``ok``, ``message``, ``path`` and counts), None when off.
-        ``extra_input_values``: further speed-input figures of the caller (e.g. the lookahead's).
+        ``extra_input_values``: further speed-input figures of the caller (the node's subscription_recreated).
         """
         levels = engine.levels()
         active = engine.active_alerts()

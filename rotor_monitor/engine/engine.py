@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 
@@ -32,7 +30,7 @@ from rotor_monitor.engine.state import (
     MonitorState,
     Rejection,
 )
-from rotor_monitor.errors import ModelNotApplicable, RotorMonitorError
+from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.finite import CHECK_SPEEDS, finite_bearing_sweeps
 from rotor_monitor.physics.modal import modes_from_roots
@@ -69,7 +67,7 @@ def eigenvalues_at(
     model: RotorModel, speed_rad_s: float, coefficients: tuple[BearingCoefficients, ...] | None = None
 ) -> np.ndarray:
     """All eigenvalues of the model's state matrix at this speed (the per-sample solve; raises
-    ModelNotApplicable). The engine and its lookahead worker both call this, for the same bits."""
+    ModelNotApplicable)."""
     if coefficients is None:
         coefficients = model.bearing_coefficients(speed_rad_s)
     return _eigvals(model.state_matrix(speed_rad_s, coefficients))
@@ -394,10 +392,6 @@ class MonitorEngine:
         self._last_reject_ns: int | None = None
         self._labels: _LabelledRoots | None = None
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
-        self._lookahead: Any = None  # a lookahead.Lookahead once start_lookahead() succeeded
-        #: Called now and then while the engine waits for a worker's result (the node takes newly
-        #: arrived samples then and asks for them with solve_ahead); must not call process().
-        self.on_wait: Callable[[], object] | None = None
 
     # ------------------------------------------------------------------ set-up
 
@@ -511,85 +505,6 @@ class MonitorEngine:
             self._trend.reset()
         acceleration = self._trend.add(stamp, filtered)
         return self._evaluate(stamp, raw, filtered, acceleration, events)
-
-    # ------------------------------------------------------------------ solving ahead
-
-    def start_lookahead(self) -> str:
-        """Start a worker process that solves ahead for :meth:`solve_ahead`; return "" or why not.
-
-        Needs the config's text (to build the same model there) and the same bits from the worker
-        on probe speeds; without either the engine simply solves every sample inline.
-        """
-        from rotor_monitor.engine.lookahead import Lookahead, LookaheadError
-
-        self.close()
-        text = self.config.source_text
-        if not text:
-            return "the config has no source text to build the worker's model from"
-        low, high = self.config.analysis.speed_range_rad_s
-        probes = [s for s in np.linspace(low, high, 5).tolist() if s >= self.min_model_speed_rad_s and s > 0.0]
-        if not probes:
-            return "no speed of the analysis range where the model applies, to check the worker's bits at"
-        try:
-            self._lookahead = Lookahead(text, lambda s: eigenvalues_at(self.model, s), probes)
-        except (OSError, ValueError, RotorMonitorError, LookaheadError) as exc:
-            return str(exc)
-        return ""
-
-    def predicted_speeds(self, samples: list[tuple[int, float]]) -> list[tuple[int, float]]:
-        """(position, speed in rad/s) where ``process`` would solve the model for these samples, fed
-        next in this order: the same validation, staleness and filter, without changing any state."""
-        last, filtered, stale = self._last_stamp_ns, self._filtered, self._stale
-        timeout_ns = self.stale_timeout_ns
-        tau = self._mon.speed_filter_time_constant_s
-        out = []
-        for k, (stamp_ns, speed) in enumerate(samples):
-            if self._validate(stamp_ns, speed, last) is not None:
-                continue
-            stamp = int(stamp_ns)
-            gap = None if last is None else stamp - last
-            restart = _filter_restarts(stale, gap, timeout_ns)
-            stale, last = False, stamp
-            filtered = _filter_step(filtered, float(speed), gap, restart, tau)
-            if self._solves_at(filtered):
-                out.append((k, filtered))
-        return out
-
-    def solve_ahead(self, samples: list[tuple[int, float]], skip: int = 0) -> int:
-        """Have the lookahead worker solve the samples that will be fed next (a caller's backlog),
-        all but the first ``skip`` of them (requested before, or to be solved inline).
-
-        ``process`` takes a worker's result only for exactly the speed it computes itself, so states
-        are bit-identical with or without this. Returns how many solves were requested.
-        """
-        ahead = self._lookahead
-        if ahead is None or not ahead.alive or len(samples) <= skip:
-            return 0
-        return ahead.request([speed for k, speed in self.predicted_speeds(samples) if k >= skip])
-
-    @property
-    def lookahead_alive(self) -> bool:
-        return self._lookahead is not None and self._lookahead.alive
-
-    def lookahead_counts(self) -> dict[str, int]:
-        """Requested, taken (hits) and solved inline after all (misses), for diagnostics."""
-        ahead = self._lookahead
-        if ahead is None:
-            return {}
-        return {"requested": ahead.requested, "hits": ahead.hits, "misses": ahead.misses, "alive": int(ahead.alive)}
-
-    def close(self) -> None:
-        """Stop the lookahead worker, if any (the engine goes on solving inline). Idempotent."""
-        ahead, self._lookahead = self._lookahead, None
-        if ahead is not None:
-            ahead.close()
-
-    def __getstate__(self) -> dict:
-        """Pickle / deepcopy without the worker process (a copy solves inline)."""
-        state = self.__dict__.copy()
-        state["_lookahead"] = None
-        state["on_wait"] = None
-        return state
 
     def _solves_at(self, speed: float) -> bool:
         """Whether a sample at this (filtered) speed gets the model solved: above slow roll, forward."""
@@ -745,10 +660,7 @@ class MonitorEngine:
         if ref is not None and abs(speed - ref.anchor_speed_rad_s) <= max(
             LABEL_REFRESH_REL * ref.anchor_speed_rad_s, LABEL_REFRESH_ABS
         ):
-            ahead = self._lookahead
-            roots = ahead.take(speed, idle=self.on_wait) if ahead is not None else None
-            if roots is None:
-                roots = eigenvalues_at(self.model, speed, coefficients)
+            roots = eigenvalues_at(self.model, speed, coefficients)
             inherited = _inherit_labels(speed, roots, ref)
             if inherited is not None:
                 self._labels = inherited[1]

@@ -319,9 +319,9 @@ def _hardware_id(custom: dict, config: Config) -> str:
     return value if isinstance(value, str) and value else config.rotor.name
 
 
-#: The node's own plumbing figures on the speed-input status, as a replay has them: it solves every
-#: sample itself (no lookahead worker) and has no subscription to recreate.
-_NO_LOOKAHEAD = {"lookahead_worker": "off", "samples_solved_ahead": 0, "subscription_recreated": 0}
+#: The node's own plumbing figures on the speed-input status, as a replay has them: it has no
+#: subscription to recreate.
+_NODE_PLUMBING = {"subscription_recreated": 0}
 
 
 def _session_diagnostics(
@@ -609,7 +609,7 @@ def _run(
         status = recorder.status if recorder is not None else None
         if status is not None and output is not None:
             status = replace(status, path=output)
-        statuses = diagnostics.statuses(engine, last_state, now_ns, recording=status, extra_input_values=_NO_LOOKAHEAD)
+        statuses = diagnostics.statuses(engine, last_state, now_ns, recording=status, extra_input_values=_NODE_PLUMBING)
         msg = convert.diagnostic_array(statuses, now_ns)
         if recorder is not None:
             recorder.write(topics["diagnostics"], now_ns, serialize_message(msg))

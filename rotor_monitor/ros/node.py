@@ -10,7 +10,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
-from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
@@ -62,8 +61,6 @@ class RotorMonitorNode(Node):
         namespace: the pump's namespace (None: from ``--ros-args -r __ns:=...`` or the root).
         node_name: the node's name (``rotor_monitor``).
         engine_factory: builds the engine from a Config (for tests; default MonitorEngine).
-        lookahead: give the engine a worker process that solves a backlog of samples ahead
-            (:mod:`rotor_monitor.engine.lookahead`; the states are the same bits either way).
     """
 
     def __init__(
@@ -74,7 +71,6 @@ class RotorMonitorNode(Node):
         context: Any = None,
         engine_factory: Any = MonitorEngine,
         cli_args: Sequence[str] | None = None,
-        lookahead: bool = True,
     ) -> None:
         super().__init__(
             node_name,
@@ -87,13 +83,7 @@ class RotorMonitorNode(Node):
         self._recorder: Any = None
         self._subscription: Any = None
         self._closed = False
-        self._lookahead = lookahead
         self.engine: Any = None
-        self._queue: deque[tuple[bytes, dict, SpeedSample | DecodeError]] = deque()
-        self._queue_requested = 0  # the first this many of _queue were handed on (or are solved inline)
-        self._queue_budget = 0
-        self._in_wait = False
-        self._lookahead_stopped_logged = False
         try:
             self._setup(engine_factory)
         except BaseException:
@@ -110,7 +100,6 @@ class RotorMonitorNode(Node):
         engine = engine_factory(settings.config)
         self.settings: NodeSettings = settings
         self.engine = engine
-        self._start_lookahead(engine)
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
         self._frame_id = settings.frame_id
         self._alerts_published = 0
@@ -225,13 +214,6 @@ class RotorMonitorNode(Node):
         self.get_logger().warning(self._resubscribe_note)
         self._resubscribe_after_s = min(self._resubscribe_after_s * 2.0, RESUBSCRIBE_MAX_S)
         self.publish_diagnostics()
-
-    def _start_lookahead(self, engine: Any) -> None:
-        if not self._lookahead or not hasattr(engine, "start_lookahead"):
-            return
-        why = engine.start_lookahead()
-        if why:
-            self.get_logger().warning(f"solving every sample inline (no lookahead worker: {why})")
 
     @staticmethod
     def _bad_hold_s(settings: NodeSettings) -> float:
@@ -357,73 +339,8 @@ class RotorMonitorNode(Node):
         return self._subscription
 
     def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
-        """Handle up to ``limit`` speed samples waiting in the subscription's queue; return how many.
-
-        With the engine's lookahead worker this is a pipeline: the first sample is solved here at
-        once, every sample queued behind it is handed to the worker as it is taken
-        (:meth:`MonitorEngine.solve_ahead`), and while the engine waits for a result, samples that
-        arrive meanwhile are taken and handed on too; so after a busy moment LAPACK for the next
-        samples runs in the worker while this process does the rest for the current one.
-        """
-        engine = self.engine
-        if not getattr(engine, "lookahead_alive", False):
-            return self._drain_inline(limit)
-        queue = self._queue
-        queue.clear()
-        self._queue_requested = 0
-        self._queue_budget = limit
-        self._take_more()
-        done = 0
-        engine.on_wait = self._take_more_in_wait
-        try:
-            while queue:
-                cdr, info, sample = queue.popleft()
-                self._queue_requested = max(self._queue_requested - 1, 0)
-                self._on_sample(cdr, info, sample)
-                done += 1
-                if not queue:
-                    self._take_more()
-        finally:
-            engine.on_wait = None
-            queue.clear()
-        return done
-
-    def _take_more(self) -> None:
-        """Take what waits in the subscription (within the drain's budget), decode it, hand it ahead."""
-        queue = self._queue
-        taken_any = False
-        while self._queue_budget > 0 and (taken := self._take_one()) is not None:
-            self._queue_budget -= 1
-            queue.append((taken[0], taken[1], self._decoder.decode(taken[0])))
-            taken_any = True
-        if not taken_any or len(queue) <= self._queue_requested:
-            return
-        if self._queue_requested == 0 and not self._in_wait:
-            # The first sample of a drain is solved here straight away: with no backlog, a hand-over
-            # to the worker would only add its latency. Those behind it go to the worker.
-            self._queue_requested = 1
-            if len(queue) == 1:
-                return
-        requested = self._queue_requested
-        skip = sum(1 for _, _, sample in list(queue)[:requested] if not isinstance(sample, DecodeError))
-        with contextlib.suppress(Exception):  # only ever a speed-up: never in the way of a sample
-            samples = [
-                (_engine_stamp(sample, info), sample.speed_rad_s)
-                for _, info, sample in queue
-                if not isinstance(sample, DecodeError)
-            ]
-            self.engine.solve_ahead(samples, skip=skip)
-        self._queue_requested = len(queue)
-
-    def _take_more_in_wait(self) -> None:
-        """_take_more while the engine waits for the worker: everything taken then goes to the worker."""
-        self._in_wait = True
-        try:
-            self._take_more()
-        finally:
-            self._in_wait = False
-
-    def _drain_inline(self, limit: int) -> int:
+        """Handle up to ``limit`` speed samples waiting in the subscription's queue, one by one, in
+        arrival order; return how many."""
         done = 0
         while done < limit and (taken := self._take_one()) is not None:
             self._on_sample(taken[0], taken[1])
@@ -442,8 +359,8 @@ class RotorMonitorNode(Node):
         except Exception:  # destroyed while shutting down: the executor takes over again
             return None
 
-    def _on_sample(self, cdr: bytes, info: dict, sample: SpeedSample | DecodeError | None = None) -> None:
-        """One speed sample: decode (unless ``sample`` is it), record raw, process, publish. Never raises."""
+    def _on_sample(self, cdr: bytes, info: dict) -> None:
+        """One speed sample: decode, record raw, process, publish. Never raises."""
         counters = self._counters
         counters.received += 1
         if counters.received == 1 and self._monitoring_mono_ns:
@@ -451,8 +368,7 @@ class RotorMonitorNode(Node):
             self.get_logger().info(f"first speed sample {after_s:.3f} s after monitoring started")
         counters.sequence(info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0)
         try:
-            if sample is None:
-                sample = self._decoder.decode(cdr)
+            sample = self._decoder.decode(cdr)
             recorder = self._recorder
             source_ns = _source_stamp(info)
             if recorder is not None:
@@ -579,18 +495,9 @@ class RotorMonitorNode(Node):
 
     def diagnostic_array(self) -> DiagnosticArray:
         """One status per concern (proximity, stability, speed input, recording)."""
-        engine = self.engine
-        ahead = engine.lookahead_counts() if hasattr(engine, "lookahead_counts") else {}
-        extra: dict[str, object] = {
-            "lookahead_worker": ("running" if ahead.get("alive") else "stopped") if ahead else "off",
-            "samples_solved_ahead": ahead.get("hits", 0),
-            "subscription_recreated": self._resubscribed,
-        }
-        if ahead and not ahead.get("alive") and not self._lookahead_stopped_logged:
-            self._lookahead_stopped_logged = True
-            self.get_logger().warning("the lookahead worker stopped: solving every sample in the node from now on")
+        extra: dict[str, object] = {"subscription_recreated": self._resubscribed}
         statuses = self._diagnostics.statuses(
-            engine,
+            self.engine,
             self._last_state,
             time.monotonic_ns(),
             recording=self._recorder.status if self._recorder is not None else None,
@@ -645,11 +552,7 @@ class RotorMonitorNode(Node):
         self._decoder = SpeedDecoder(settings.speed_type, settings.speed_unit, settings.joint_name)
         self._apply_diagnostics_settings(settings)
         if rebuild:
-            old, self.engine = self.engine, engine
-            with contextlib.suppress(Exception):
-                old.close()
-            self._start_lookahead(engine)
-            self._lookahead_stopped_logged = False
+            self.engine = engine
             self._last_state = None
             self.publish_campbell()
             self.get_logger().info(f"config changed ({settings.config_sha256[:12]}): engine rebuilt")
@@ -674,9 +577,6 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):  # shutting down anyway
                 self.destroy_subscription(self._subscription)
             self._subscription = None
-        with contextlib.suppress(Exception):  # the lookahead worker ends with its pipe anyway
-            if self.engine is not None and hasattr(self.engine, "close"):
-                self.engine.close()
         if self._recorder is not None:
             status = self._recorder.close()
             self._recorder = None

@@ -104,7 +104,7 @@ def proc_stats(pid: int) -> ProcStats:
 
 
 def child_pids(pid: int) -> list[int]:
-    """The direct children of a process (the node's lookahead worker), from /proc."""
+    """The direct children of a process (a node starts none), from /proc."""
     out: list[int] = []
     for tid in os.listdir(f"/proc/{pid}/task"):
         with open(f"/proc/{pid}/task/{tid}/children") as f:

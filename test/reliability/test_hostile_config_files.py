@@ -148,7 +148,7 @@ def test_fifo_params_file_is_refused_before_rclpy_starts(tmp_path: Path, work: P
     """rcl reads a --params-file itself: on a FIFO it waited for a writer for ever."""
     fifo = tmp_path / "params.yaml"
     os.mkfifo(fifo)
-    proc = run_cli(["run", "--lookahead", "off", "--ros-args", "--params-file", str(fifo)], work)
+    proc = run_cli(["run", "--ros-args", "--params-file", str(fifo)], work)
     assert_one_error_line(proc.returncode, proc.stderr, "run", f"--params-file {fifo}", "named pipe (FIFO)")
 
 
@@ -156,7 +156,7 @@ def test_fifo_rotor_config_parameter_is_refused(tmp_path: Path, work: Path) -> N
     """The node's rotor_config parameter naming a FIFO: the node refuses it (it waited for ever)."""
     fifo = tmp_path / "rotor.yaml"
     os.mkfifo(fifo)
-    args = ["run", "--lookahead", "off", "--ros-args", "-p", f"rotor_config:={fifo}", "-p", "recording.enabled:=false"]
+    args = ["run", "--ros-args", "-p", f"rotor_config:={fifo}", "-p", "recording.enabled:=false"]
     proc = run_cli(args, work)
     assert_one_error_line(proc.returncode, proc.stderr, "run", "ROS parameter: rotor_config", "named pipe (FIFO)")
 
@@ -256,7 +256,7 @@ def test_node_logs_implausible_values_at_warn(tmp_path: Path, work: Path) -> Non
     warning = "monitor.max_speed_rad_s = 1e+06: far outside the engineering range 0..1e5 rad/s"
     path = tmp_path / "cfg.yaml"
     path.write_text(DEFAULT_TEXT.replace("campbell_points: 59", "campbell_points: 5") + "  max_speed_rad_s: 1.0e6\n")
-    args = ["run", "--lookahead", "off", "--ros-args", "-p", f"rotor_config:={path}", "-p", "recording.enabled:=false"]
+    args = ["run", "--ros-args", "-p", f"rotor_config:={path}", "-p", "recording.enabled:=false"]
     proc = subprocess.Popen([*_command(), *args], cwd=work, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)  # fmt: skip
     lines: list[str] = []
@@ -328,7 +328,7 @@ def _commands(path: str, out: Path) -> dict[str, list[str]]:
         "campbell": ["campbell", path, "--speeds", "10:20:2"],
         "replay": ["replay", str(SAMPLE_BAG), "--config", path, "-o", str(out / "replayed"), "--quiet"],
         "demo": ["demo", "--config", path, "--no-namespace", "--bags", str(out / "bags"), "--out", str(out / "o")],
-        "run": ["run", "--lookahead", "off", "--ros-args", "--params-file", path],
+        "run": ["run", "--ros-args", "--params-file", path],
         "simulate": ["simulate", "--quiet", "--ros-args", "--params-file", path],
     }
 

@@ -66,16 +66,13 @@ def run(can_unshare, tmp_path_factory):
         assert gen_a.wait(120) == 0, gen_a.tail()
         time.sleep(1.0)
         samples: list[tuple[float, nk.ProcStats]] = []
-        worker_samples: list[tuple[float, nk.ProcStats]] = []  # the node's lookahead worker
-        workers = nk.child_pids(pid)
+        children = nk.child_pids(pid)  # none: the node solves every sample itself
         stop = threading.Event()
 
         def sampler() -> None:
             while not stop.is_set():
                 try:
                     samples.append((time.monotonic(), nk.proc_stats(pid)))
-                    if workers:
-                        worker_samples.append((time.monotonic(), nk.proc_stats(workers[0])))
                 except OSError:
                     return
                 stop.wait(1.0)
@@ -100,7 +97,7 @@ def run(can_unshare, tmp_path_factory):
             "gen_a": json.loads((work / "gen_a.json").read_text()),
             "gen_b": json.loads((work / "gen_b.json").read_text()),
             "samples": samples,
-            "worker_samples": worker_samples,
+            "children": children,
             "t_start": t_start,
             "bag": bags[0],
             "node_err": node.stderr,
@@ -163,7 +160,6 @@ def test_load_figures(run):
         return [(b.cpu_s - a.cpu_s) / (tb - ta) * 100 for (ta, a), (tb, b) in itertools.pairwise(series) if tb > ta]
 
     cpu = cpu_pct(samples)
-    worker_cpu = cpu_pct(run["worker_samples"])
     RESULTS.update({
         "soak_s": SOAK_S,
         "rate_hz": paced["rate_hz"],
@@ -177,8 +173,6 @@ def test_load_figures(run):
         "latency_ms": _percentiles_ms(latency),
         "latency_thirds_ms": thirds,
         "cpu_median_pct": statistics.median(cpu) if cpu else float("nan"),
-        "worker_cpu_median_pct": statistics.median(worker_cpu) if worker_cpu else float("nan"),
-        "worker_rss_mib": [s.rss_bytes / 2**20 for _, s in run["worker_samples"]],
         "rss_mib": [s.rss_bytes / 2**20 for _, s in samples],
         "fds": [s.fds for _, s in samples],
         "threads": [s.threads for _, s in samples],
@@ -229,14 +223,12 @@ def test_bag_size_as_predicted(run):
 
 
 def test_states_under_load_are_the_engine_s_own(run, tmp_path):
-    """Under load the node's lookahead worker solved samples ahead (the burst guarantees a backlog) and
-    the node ran behind its input (more than the stale timeout on a slow host, which must not make it
-    STALE); replaying the recorded bag through a fresh engine, every sample inline, gives the same
-    RotorState and Alert messages in the same order, within --verify's promise (node and replay are two
-    processes): neither the worker nor the lag changed a state."""
-    values = _last_input(run)
-    assert values["lookahead_worker"] == "running", values
-    assert int(values["samples_solved_ahead"]) > 0, values
+    """Under load (the burst guarantees a backlog) the node, a single process with no helper, may run
+    behind its input (more than the stale timeout on a slow host, which must not make it STALE);
+    replaying the recorded bag through a fresh engine gives the same RotorState and Alert messages in
+    the same order, within --verify's promise (node and replay are two processes): the lag changed no
+    state."""
+    assert run["children"] == [], "the node starts no helper process"
     if SOAK_S > 120:
         pytest.skip("a soak's bag takes a quarter of an hour to replay: checked on CI's 60 s run")
     nk.assert_replay_keeps_the_promise(run["bag"], tmp_path / "replayed")

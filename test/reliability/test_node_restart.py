@@ -8,7 +8,7 @@ and, as a safety net, the node recreates its speed subscription when a publisher
 nothing arrives (``_watch_speed_input``).
 
 Restarts are cheap: test/reliability/nodefork.py forks each node from a process that imported rclpy
-and the node once, the rotor config has few Campbell points, the lookahead is off, and every node is
+and the node once, the rotor config has few Campbell points, and every node is
 killed with SIGKILL (the real fault). The node logs how long after "monitoring ... on" its first
 speed sample came; that is the figure here.
 """
@@ -130,7 +130,7 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
         gen.wait_for("LOADGEN START", 60)
         server = ForkServer(ns, tmp_path / "nodes")
         config = _rotor_config(tmp_path)
-        args = ["run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/restart", "-p", f"rotor_config:={config}",
+        args = ["run", "--ros-args", "-r", "__ns:=/restart", "-p", f"rotor_config:={config}",
                 "-p", "recording.enabled:=false"]  # fmt: skip
         firsts: list[float] = []
         ids: list[int | None] = []
@@ -181,7 +181,7 @@ def test_matched_but_silent_publisher_recreates_the_subscription(can_unshare, tm
     sends, the recreated subscription gets the samples, the count stops and the note goes."""
     ns = RosNamespace(tmp_path / "ns")
     try:
-        node = ns.rotor_monitor("run", "--lookahead", "off", "--ros-args", "-r", "__ns:=/silent",
+        node = ns.rotor_monitor("run", "--ros-args", "-r", "__ns:=/silent",
                                 "-p", f"rotor_config:={_rotor_config(tmp_path)}", "-p", "recording.enabled:=false",
                                 "-p", "diagnostics_period_s:=0.25", name="node")  # fmt: skip
         node.wait_for(r"monitoring \S+ on", 90)

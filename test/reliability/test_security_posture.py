@@ -3,8 +3,8 @@
 - No code is executed from configs or bags: no eval/exec/compile, no pickle/marshal/shelve, and
   every YAML load is a safe one (yaml.safe_load or a SafeLoader subclass).
 - No network beyond DDS: no socket, http, urllib, ftplib, smtplib, xmlrpc; subprocess only in the
-  demo (which starts the node and the simulator by argument list, never through a shell) and in the
-  engine's lookahead (which starts ``python -m rotor_monitor.engine.lookahead``, talking over its pipes).
+  demo (which starts the node and the simulator by argument list, never through a shell) and in
+  numerics.py (a fixed probe of an OpenBLAS kernel, run by the same Python).
 - Dynamic imports only of names built from constants or of ``<pkg>.msg`` message modules.
 - DDS on loopback only: every process the project starts gets FASTDDS_BUILTIN_TRANSPORTS=SHM,
   ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and config/fastdds_loopback.xml (which binds every port Fast
@@ -40,7 +40,6 @@ OWN_SAFE_LOADERS = {"rotor_monitor.config": ("_ConfigLoader", "_RecordedLoader")
 SAFE_LOADERS |= {name for names in OWN_SAFE_LOADERS.values() for name in names}
 SUBPROCESS_OK = {
     "demo.py",  # starts rotor-monitor run / simulate and unshare, argument lists only
-    "engine/lookahead.py",  # starts its own worker module with sys.executable, stdin/stdout pipes only
     "numerics.py",  # can_run_kernel: sys.executable -c a fixed probe, under OPENBLAS_CORETYPE=<kernel>
 }
 CTYPES_OK = {

@@ -105,7 +105,7 @@ def ephemeral_ports(pid: int) -> range:
 
 
 def process_tree(pid: int) -> set[int]:
-    """``pid`` and its descendants (the node's lookahead worker, for one)."""
+    """``pid`` and its descendants (any process the node starts)."""
     parents: dict[int, int] = {}
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():

@@ -243,7 +243,7 @@ def test_run_up_diagnostics(run_up, engine_config):
     values = kv(statuses(diags, INPUT)[-1])
     assert values["topic"] == "/speed" and values["samples_accepted"] == "201"
     assert values["samples_lost"] == "0" and values["samples_bad"] == "0"
-    assert values["lookahead_worker"] == "running"
+    assert "lookahead_worker" not in values and "samples_solved_ahead" not in values  # the removed worker's keys
 
 
 def test_published_type_hash_equals_rosbags(run_up):

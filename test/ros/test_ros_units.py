@@ -324,14 +324,14 @@ def test_spin_fast_returns_when_the_context_is_shut_down_during_a_round():
         rclpy.shutdown(context=context2)
 
 
-def test_run_rejects_a_bad_lookahead_value(capsys):
-    """``rotor-monitor run --lookahead`` takes on or off; anything else stops before rclpy starts."""
+def test_run_rejects_a_bad_executor_value(capsys):
+    """``rotor-monitor run --executor`` takes one of its choices; anything else stops before rclpy starts."""
     from rotor_monitor.cli import main
 
     with pytest.raises(SystemExit) as exc:
-        main(["run", "--lookahead", "maybe"])
+        main(["run", "--executor", "maybe"])
     assert exc.value.code == 2
-    assert "--lookahead: invalid choice: 'maybe'" in capsys.readouterr().err
+    assert "--executor: invalid choice: 'maybe'" in capsys.readouterr().err
 
 
 SIGINT_DURING_START = r"""
@@ -352,7 +352,7 @@ def shutdown_then_make(kind):
 run_cmd.make_executor = shutdown_then_make
 from rotor_monitor.cli import main
 
-sys.exit(main(["run", "--lookahead", "off", "--ros-args", "-p", "recording.enabled:=false"]))
+sys.exit(main(["run", "--ros-args", "-p", "recording.enabled:=false"]))
 """
 
 
@@ -392,7 +392,7 @@ def test_a_ctrl_c_storm_ends_run_with_exit_0_and_a_complete_bag(tmp_path):
     err_path = tmp_path / "node.err"
     with err_path.open("wb") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-c", code, "run", "--lookahead", "off", "--ros-args", "-p", "recording.enabled:=true",
+            [sys.executable, "-c", code, "run", "--ros-args", "-p", "recording.enabled:=true",
              "-p", f"recording.folder:={tmp_path / 'bags'}"],
             env=with_dds_env(os.environ), cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=err,
         )  # fmt: skip
