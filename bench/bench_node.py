@@ -11,12 +11,13 @@ Figures:
 - latency sample stamp -> state publication: the state's DDS source timestamp minus the sample's
   header stamp (median, p99, max),
 - node CPU in percent of one core from its first sample to the publisher's end (and the median of
-  1 s readings), any helper process of the node (its children, e.g. a lookahead worker) the same
+  1 s readings), any helper process of the node (its children; none expected) the same
   way, and their sum; RSS (start, end, max: flat or not),
 - issue 15's targets: 0 lost, p99 < 5 ms, node and helpers < 60 % of one core: PASS/MISS,
-- the engine's share of the node's CPU: the recorded sample stream replayed after the run through
-  a MonitorEngine in this process (the node's config, the node's calls), its thread CPU time against
-  the node's CPU time for the same samples (no counter in the node),
+- the engine's share of the node's CPU, measured inside the node (the node runs with
+  MonitorEngine.process wrapped in two time.thread_time calls, ``NODE_CLI``; no counter in the node's
+  own code), and the recorded sample stream replayed after the run through a MonitorEngine in this
+  process (the node's config, the node's calls) against the node's CPU time for the same samples,
 - baselines in the same run: that replay (engine alone) and bare np.linalg.eigvals of the 48x48
   state matrix at the stream's speeds, one per 10 samples of the replay.
 
@@ -45,6 +46,32 @@ from rotor_monitor.ros.dds_env import with_dds_env
 REPO = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 CLI = "import sys; from rotor_monitor.cli import main; sys.exit(main())"
+#: The node: ``rotor-monitor run`` with MonitorEngine.process timed in the node's own thread (two
+#: time.thread_time calls, about 1 us a sample), so that the engine's share of the node's CPU between
+#: its first and its last sample is measured where it runs, not guessed from the baseline.
+NODE_CLI = """
+import atexit, sys, time
+from rotor_monitor.engine.engine import MonitorEngine
+plain = MonitorEngine.process
+acc = {"engine_s": 0.0, "n": 0, "first": None, "last": None}
+def process(self, stamp_ns, speed):
+    t0 = time.thread_time()
+    result = plain(self, stamp_ns, speed)
+    acc["engine_s"] += time.thread_time() - t0
+    acc["n"] += 1
+    acc["last"] = (time.process_time(), acc["engine_s"], acc["n"])
+    if acc["first"] is None:
+        acc["first"] = acc["last"]
+    return result
+MonitorEngine.process = process
+def report():
+    if acc["first"] is not None:
+        (c0, e0, n0), (c1, e1, n1) = acc["first"], acc["last"]
+        sys.stderr.write(f"ENGINE_SHARE {c1 - c0!r} {e1 - e0!r} {n1 - n0}\\n")
+atexit.register(report)
+from rotor_monitor.cli import main
+sys.exit(main())
+"""
 INSIDE = "ROTOR_MONITOR_BENCH_INSIDE"
 _STAMP = struct.Struct("<iI")
 JOINT = "pump_shaft"
@@ -141,17 +168,11 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, round(q / 100 * (len(ordered) - 1)))]
 
 
-def node_has_lookahead_option() -> bool:
-    """Whether ``rotor-monitor run`` still takes --lookahead (issue 15 may remove the worker)."""
-    out = subprocess.run([PYTHON, "-c", CLI, "run", "--help"], capture_output=True, text=True, cwd=REPO, check=False)
-    return "--lookahead" in out.stdout
-
-
 def cpu_s(times: object) -> float:
     return times.user + times.system  # type: ignore[attr-defined]
 
 
-def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "default") -> dict:
+def bench(seconds: float, rate_hz: float, executor: str) -> dict:
     import psutil
 
     env = {**with_dds_env(os.environ), "PYTHONUNBUFFERED": "1"}
@@ -175,12 +196,8 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "defau
 
     try:
         options = ["--executor", executor]
-        if lookahead != "default":
-            if not node_has_lookahead_option():
-                raise RuntimeError(f"--lookahead {lookahead}: this node has no --lookahead option any more")
-            options += ["--lookahead", lookahead]
         node = start(
-            [PYTHON, "-c", CLI, "run", *options, "--ros-args", "-p", "speed_type:=sensor_msgs/msg/JointState",
+            [PYTHON, "-c", NODE_CLI, "run", *options, "--ros-args", "-p", "speed_type:=sensor_msgs/msg/JointState",
              "-p", f"joint_name:={JOINT}", "-p", f"recording.folder:={work / 'bags'}"],
             "node",
         )  # fmt: skip
@@ -257,11 +274,13 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "defau
         window_s = t_end - t_start
         received = int(node_input.get("samples_received", -1))
         replayed = replay(result["stamps_ns"], result["speeds"])
+        share = (work / "node.err").read_text(errors="replace").split("ENGINE_SHARE ")
+        fields = share[1].split()[:3] if len(share) > 1 else ["nan"] * 3
+        in_node_s, in_engine_s, between = (float(v) for v in fields)
         return {
             "seconds": seconds,
             "rate_hz": rate_hz,
             "executor": executor,
-            "lookahead": lookahead,
             "samples_published": published,
             "samples_received_by_node": received,
             "states_published": int(node_input.get("states_published", -1)),
@@ -285,6 +304,8 @@ def bench(seconds: float, rate_hz: float, executor: str, lookahead: str = "defau
             "replay_samples": replayed["samples"],
             "replay_engine_cpu_s": replayed["engine_cpu_s"],
             "eigvals_cpu_median_ms": replayed["eigvals_cpu_median_s"] * 1e3,
+            "in_node_cpu_ms_per_sample": in_node_s / between * 1e3,
+            "in_node_engine_ms_per_sample": in_engine_s / between * 1e3,
             "node_exit_code": node_rc,
             "publisher_summary": sim_err.strip().splitlines()[-1] if sim_err.strip() else "",
         }
@@ -302,7 +323,7 @@ def verdict(ok: bool) -> str:
 
 def report(r: dict) -> None:
     lost = r["samples_published"] - r["states_received"]
-    head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}, lookahead {r['lookahead']}"
+    head = f"{r['seconds']:g} s of speed at {r['rate_hz']:g} Hz, executor {r['executor']}"
     print(f"bench_node: {head}")
     print(f"  publisher: {r['publisher_summary']}")
     print(
@@ -352,6 +373,13 @@ def report(r: dict) -> None:
         "from the first sample to 2.5 s after the publisher's end"
         + (f" ({engine_s / node_s * 100:.0f} % of the node's alone; a helper does engine work)" if helpers else "")
     )
+    inside, engine_in = r["in_node_cpu_ms_per_sample"], r["in_node_engine_ms_per_sample"]
+    print(
+        f"  engine's share measured inside the node (MonitorEngine.process timed in the node's thread, first to last "
+        f"sample): node {inside:.3f} ms CPU per sample, of which the engine {engine_in:.3f} ms "
+        f"({100 * engine_in / inside:.0f} %) and the rest (ROS, DDS, recording, encoding, timers, idle-time window "
+        f"building) {inside - engine_in:.3f} ms"
+    )
     print(
         f"  baselines (same run): engine alone {engine_ms:.3f} ms CPU per sample; bare np.linalg.eigvals 48x48 at "
         f"the stream's speeds {eig_ms:.3f} ms (median CPU, one per 10 replayed samples); node CPU per sample "
@@ -365,10 +393,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--executor", choices=("fast", "single", "multi"), default="fast")
-    parser.add_argument(
-        "--lookahead", choices=("default", "on", "off"), default="default",
-        help="the node's --lookahead (default: not passed, the node's own default; on/off need a node that has it)",
-    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="also print the figures as JSON")
     parser.add_argument("--listener", metavar="OUT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -381,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
         script = 'mount -t tmpfs tmpfs /dev/shm && ip link set lo up && exec "$0" "$@"'
         cmd = ["unshare", "-n", "-m", "--propagation", "private", "bash", "-c", script, PYTHON, __file__]
         return subprocess.call([*cmd, *(argv if argv is not None else sys.argv[1:])], env={**os.environ, INSIDE: "1"})
-    result = bench(args.seconds, args.rate_hz, args.executor, args.lookahead)
+    result = bench(args.seconds, args.rate_hz, args.executor)
     report(result)
     if args.json:
         print(json.dumps(result))

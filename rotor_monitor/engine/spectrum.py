@@ -302,6 +302,13 @@ class Spectrum:
         self.last_window: Window | None = None  # the window of the last :meth:`at`
         self._last_level = 0  # the level its lookup started from
 
+    def __getstate__(self) -> dict:
+        """Pickle / deepcopy without a build in progress (a generator; the copy starts it again)."""
+        state = self.__dict__.copy()
+        state["_pending"] = None
+        state["_pending_keys"] = set()
+        return state
+
     # ------------------------------------------------------------------ per sample
 
     def at(self, speed: float) -> tuple[Roots, tuple[BearingCoefficients, ...] | None] | None:
