@@ -394,7 +394,11 @@ class MonitorEngine:
         """Whether ``process(stamp_ns, speed_rad_s)`` would accept this sample after a silence longer
         than the stale timeout that nobody declared yet (then it would raise STALE itself)."""
         last = self._last_stamp_ns
-        if self._stale or last is None or self._validate(stamp_ns, speed_rad_s) is not None:
+        if self._stale or last is None:
+            return False
+        if type(stamp_ns) is int and stamp_ns - last <= self.stale_timeout_ns:
+            return False  # the usual answer, without validating the sample twice
+        if self._validate(stamp_ns, speed_rad_s) is not None:
             return False
         return int(stamp_ns) - last > self.stale_timeout_ns  # type: ignore[call-overload]
 

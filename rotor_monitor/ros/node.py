@@ -130,6 +130,7 @@ class RotorMonitorNode(Node):
             self._recorder = self._start_recorder(settings)
 
         self._state_pub = self.create_publisher(RotorState, "~/state", qos.STATE)
+        self._state_topic = self._state_pub.topic_name  # (a call into rcl each time: once per sample)
         self._alert_pub = self.create_publisher(AlertMsg, "~/alerts", qos.ALERTS)
         self._campbell_pub = self.create_publisher(CampbellDiagram, "~/campbell", qos.CAMPBELL)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", qos.DIAGNOSTICS)
@@ -338,6 +339,19 @@ class RotorMonitorNode(Node):
         """The speed subscription (None while closed), for :func:`rotor_monitor.ros.spin.spin_fast`."""
         return self._subscription
 
+    def idle_work(self) -> bool:
+        """One step of the engine's idle-time work between samples (about one eigen-solve of the speed
+        window the speed heads for, :meth:`MonitorEngine.work`); False when there is none. The states
+        do not depend on it; it only keeps the sample that enters a new window from building it."""
+        engine = self.engine
+        work = getattr(engine, "work", None)
+        if work is None or self._subscription is None:
+            return False
+        try:
+            return bool(work())
+        except Exception:  # the sample that needs the window meets any error in its own solve
+            return False
+
     def drain_speed(self, limit: int = DRAIN_LIMIT) -> int:
         """Handle up to ``limit`` speed samples waiting in the subscription's queue, one by one, in
         arrival order; return how many."""
@@ -396,7 +410,7 @@ class RotorMonitorNode(Node):
             state_cdr = rotor_state_cdr(result, self._frame_id)
             now_ns = time.time_ns()
             if recorder is not None:
-                recorder.write(self._state_pub.topic_name, now_ns, state_cdr)
+                recorder.write(self._state_topic, now_ns, state_cdr)
             self._publish(self._state_pub, state_cdr)
             counters.published(result, time.monotonic_ns(), now_ns - source_ns if source_ns else None)
             if result.events:

@@ -6,6 +6,8 @@ use a third of a core at 1 kHz. ``spin_fast`` waits on the speed subscriptions o
 own wait set (the same ``_rclpy.WaitSet`` the executor uses), and takes every queued sample
 straight away; the executor still runs everything else (timers, parameter services, shutdown)
 once every ``executor_period_s``, and whenever it finds a speed sample ready it handles it too.
+Between samples, while a node has idle-time work (``idle_work()``: building the engine's next speed
+window, one solve at a time), the loop does one step of it whenever no sample is waiting.
 """
 
 from __future__ import annotations
@@ -27,7 +29,8 @@ DRAIN_PER_WAKE = 200
 def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float = EXECUTOR_PERIOD_S) -> None:
     """Spin ``executor`` (which holds ``nodes``) until its context shuts down, speed samples first.
 
-    Each node offers ``speed_subscription`` (or None) and ``drain_speed(limit)``. Returns when the
+    Each node offers ``speed_subscription`` (or None), ``drain_speed(limit)`` and, optionally,
+    ``idle_work()`` (one step of work for the time between samples; False when none). Returns when the
     context is shut down (SIGINT/SIGTERM through rclpy's signal handlers); raises what the
     executor raises otherwise.
     """
@@ -35,12 +38,14 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
     wait_set: Any = None
     wait_subs: tuple[Any, ...] = ()
     next_round = 0.0
+    idle = True  # a node may have idle-time work: look for samples without waiting, then do a step
     while context.ok():
         now = time.monotonic()
         if now >= next_round:
             if not _spin_once(executor, context, 0.0):
                 return
             next_round = time.monotonic() + executor_period_s
+            idle = True  # the round may have handled samples
             continue
         subs = tuple(s for s in (n.speed_subscription for n in nodes) if s is not None)
         if not subs:
@@ -50,17 +55,28 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
         if subs != wait_subs:
             wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, context.handle)
             wait_subs = subs
-        timeout_ns = max(int((next_round - now) * 1e9), 0)
+        if idle:  # one step of idle-time work for every node that has some, then a look for samples
+            steps = [_idle_step(n) for n in nodes]
+            idle = any(steps)
+        timeout_ns = 0 if idle else max(int((next_round - now) * 1e9), 0)
         try:
-            with contextlib.ExitStack() as stack:
-                stack.enter_context(context.handle)
-                for sub in subs:
-                    stack.enter_context(sub.handle)
-                wait_set.clear_entities()
-                for sub in subs:
+            if len(subs) == 1:  # the common case, without an ExitStack per wait (~10 us)
+                sub = subs[0]
+                with context.handle, sub.handle:
+                    wait_set.clear_entities()
                     wait_set.add_subscription(sub.handle)
-                wait_set.wait(timeout_ns)
-                ready = wait_set.get_ready_entities("subscription")
+                    wait_set.wait(timeout_ns)
+                    ready = wait_set.get_ready_entities("subscription")
+            else:
+                with contextlib.ExitStack() as stack:
+                    stack.enter_context(context.handle)
+                    for sub in subs:
+                        stack.enter_context(sub.handle)
+                    wait_set.clear_entities()
+                    for sub in subs:
+                        wait_set.add_subscription(sub.handle)
+                    wait_set.wait(timeout_ns)
+                    ready = wait_set.get_ready_entities("subscription")
         except Exception:  # a subscription destroyed meanwhile (parameter change, shutdown): look again
             if not context.ok():
                 return
@@ -72,6 +88,13 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
             sub = node.speed_subscription
             if sub is not None and sub.handle.pointer in ready:
                 node.drain_speed(DRAIN_PER_WAKE)
+        idle = True
+
+
+def _idle_step(node: Any) -> bool:
+    """One step of a node's idle-time work, if it has any (False: nothing to do until the next sample)."""
+    step = getattr(node, "idle_work", None)
+    return bool(step()) if step is not None else False
 
 
 def _spin_once(executor: Any, context: Any, timeout_s: float) -> bool:
