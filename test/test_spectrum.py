@@ -191,3 +191,46 @@ def test_windows_built_ahead_in_idle_time_change_no_state(engine: MonitorEngine)
     assert steps > 100
     first = plain.spectrum.counts["solves"] + plain.spectrum.counts["labelled"]
     assert built_by_samples < 0.1 * first, (built_by_samples, first)
+
+
+TABLE_BEARING = """
+    - node: {node}
+      model: table
+      speed_rad_s: [50.0, 130.3, 210.7, 400.0]
+      kxx_n_m: [5.0e7, 8.0e7, 9.0e7, 1.2e8]
+      kxy_n_m: [1.0e7, 2.0e7, 2.5e7, 4.0e7]
+      kyx_n_m: [-1.0e7, -2.0e7, -2.5e7, -4.0e7]
+      kyy_n_m: [6.0e7, 9.0e7, 1.0e8, 1.3e8]
+      cxx_n_s_m: [4.0e4, 3.5e4, 3.2e4, 3.0e4]
+      cxy_n_s_m: [0.0, 0.0, 0.0, 0.0]
+      cyx_n_s_m: [0.0, 0.0, 0.0, 0.0]
+      cyy_n_s_m: [4.0e4, 3.5e4, 3.2e4, 3.0e4]
+"""
+
+
+def test_no_window_across_a_table_bearing_knot() -> None:
+    """A table bearing's PCHIP has a jump in its second derivative at each table speed, where no
+    polynomial converges fast: no window holds one inside, and the roots near it still agree with
+    an exact solve, at every speed of a fine sweep across the knots."""
+    from rotor_monitor.config import parse_config_text
+    from test.engine_helpers import pinned_beam_yaml
+
+    text = pinned_beam_yaml()
+    start = text.index("  bearings:")
+    end = text.index("analysis:")
+    bearings = "  bearings:" + TABLE_BEARING.format(node=0) + TABLE_BEARING.format(node=6)
+    engine = MonitorEngine(parse_config_text(text[:start] + bearings + text[end:], "<table>"))
+    spectrum = fresh_spectrum(engine)
+    knots = (130.3, 210.7)
+    from_windows = 0
+    for s in np.concatenate([np.linspace(k - 1.0, k + 1.0, 81) for k in knots]).tolist():
+        found = spectrum.at(s)
+        if found is None:
+            continue
+        from_windows += 1
+        window = spectrum.last_window
+        assert not any(window.low < k < window.high for k in knots)
+        exact = exact_roots(engine, s)
+        nearest = np.abs(np.subtract.outer(found[0].roots, exact)).min(axis=1)
+        assert (nearest <= 1e-10 * np.abs(found[0].roots)).all(), s
+    assert from_windows > 140  # all but the samples in the 1/64 rad/s next to each knot

@@ -20,6 +20,13 @@ samples, give the same bits, whatever was cached when.
 All roots are interpolated, not only those a state shows, so the least-damped mode over all modes
 is followed at every sample: no mode can overtake it unseen. A sample where some root's real part
 is within its window's error bound of zero (the sign of its damping not certain) is solved exactly.
+The bearings' coefficients come from the same window (:class:`BearingFit`, certified to
+BEARING_RTOL at the same checks; constant ones, as a linear bearing's, exactly as they are). No
+window holds a speed where a bearing's coefficients are not smooth (a table bearing's speeds).
+
+A build can also run in steps (:meth:`Spectrum.prepare`, :meth:`Spectrum.work`, about one solve
+each), so that a caller with idle time (the node between samples) builds the next window before a
+sample needs it; what is built is the same either way.
 """
 
 from __future__ import annotations
@@ -154,7 +161,7 @@ class Window:
         coefficients: np.ndarray,
         labels: Roots,
         bound: np.ndarray,
-        bearings: BearingSeries | None = None,
+        bearings: BearingFit | None = None,
     ) -> None:
         self.low = low
         self.high = high
@@ -205,13 +212,20 @@ def _bearing_row(bearings: Sequence[BearingCoefficients]) -> np.ndarray:
     return row
 
 
-class BearingSeries:
+class BearingFit:
     """The bearings' coefficients over a window: columns that vary as Chebyshev series, columns that
     do not (a linear bearing, NaN for models without a film, a symmetric damping term) as they are."""
 
     __slots__ = ("coefficients", "constant", "copies", "meta", "varying")
 
-    def __init__(self, meta: tuple, constant: np.ndarray, varying: np.ndarray, coefficients: np.ndarray, copies):
+    def __init__(
+        self,
+        meta: tuple[tuple[int, str, np.ndarray], ...],
+        constant: np.ndarray,
+        varying: np.ndarray,
+        coefficients: np.ndarray,
+        copies: tuple[tuple[int, int], ...],
+    ) -> None:
         self.meta = meta  # per bearing: node, model, static load (as the exact coefficients carry them)
         self.constant = constant
         self.varying = varying
@@ -221,12 +235,12 @@ class BearingSeries:
     @classmethod
     def fit(
         cls, template: Sequence[BearingCoefficients], rows: np.ndarray, checked: list[np.ndarray]
-    ) -> BearingSeries | None:
+    ) -> BearingFit | None:
         """From the rows at the NODES nodes, certified against the rows at the ends and centre (None if not)."""
         first = rows[0]
         same = (rows == first) | (np.isnan(rows) & np.isnan(first))
         constant_cols = same.all(axis=0)
-        copies = []
+        copies: list[tuple[int, int]] = []
         for j in range(rows.shape[1]):
             for k in range(j):
                 if not constant_cols[j] and (rows[:, j] == rows[:, k]).all():
@@ -296,6 +310,9 @@ class Spectrum:
         ]
         # where the nearest Campbell grid speed (hence the branch reference) changes
         self._switches = 0.5 * (grid[1:] + grid[:-1])
+        # where a bearing's coefficients are not analytic (a table's speeds): no window across one
+        breaks = {float(v) for b in model.bearings for v in getattr(b, "breakpoints_rad_s", ())}
+        self._breaks = np.array(sorted(breaks))
         self.counts = {"windows": 0, "failed": 0, "solves": 0, "labelled": 0}
         self._pending: Iterator[None] | None = None  # a build in progress (prepare / work)
         self._pending_keys: set[tuple[int, int]] = set()
@@ -440,8 +457,9 @@ class Spectrum:
         if low < self.min_speed_rad_s or low <= 0.0 or not math.isfinite(high):
             return None
         inside = np.count_nonzero((self._switches > low) & (self._switches < high))
+        kinked = np.count_nonzero((self._breaks > low) & (self._breaks < high))
         window = None
-        if inside <= 1:  # labels equal at both ends and the centre then hold in between
+        if inside <= 1 and not kinked:  # labels equal at both ends then hold in between
             try:
                 window = yield from self._certify(low, high)
             except ModelNotApplicable:
@@ -505,7 +523,7 @@ class Spectrum:
         bound.setflags(write=False)
         coefficients.setflags(write=False)
         checked = [_bearing_row(ends[0].bearings), centre_bearings, _bearing_row(ends[1].bearings)]
-        bearings = BearingSeries.fit(ends[0].bearings, np.array(bearing_rows), checked)
+        bearings = BearingFit.fit(ends[0].bearings, np.array(bearing_rows), checked)
         return Window(low, high, coefficients, first, bound, bearings)
 
 

@@ -164,6 +164,12 @@ class TableBearing:
     def min_speed_rad_s(self, static_load_n: np.ndarray) -> float:
         return self.speed_range_rad_s[0]
 
+    @property
+    def breakpoints_rad_s(self) -> tuple[float, ...]:
+        """Speeds where the coefficients are not smooth (the table's speeds: the PCHIP's pieces meet
+        there with a jump in the second derivative). Film and linear bearings have none."""
+        return tuple(self._breaks)
+
 
 # --------------------------------------------------------------------------- short film bearings
 
