@@ -234,3 +234,29 @@ def test_no_window_across_a_table_bearing_knot() -> None:
         nearest = np.abs(np.subtract.outer(found[0].roots, exact)).min(axis=1)
         assert (nearest <= 1e-10 * np.abs(found[0].roots)).all(), s
     assert from_windows > 140  # all but the samples in the 1/64 rad/s next to each knot
+
+
+def test_random_speeds_over_the_whole_range_agree_with_full_solves(engine: MonitorEngine) -> None:
+    """300 random speeds from the lowest model speed to the engine's largest accepted speed (twice
+    the analysis range): every root a window gives is within 1e-10 |lambda| of the full solve's and
+    carries its whirl and branch; the real part within 1e-9 |Re| + 2e-12 |lambda| (the floor two
+    LAPACK drivers disagree by, see test/test_engine_accuracy.py)."""
+    spectrum = fresh_spectrum(engine)
+    rng = np.random.default_rng(21)
+    speeds = rng.uniform(engine.min_model_speed_rad_s, engine.max_speed_rad_s, 300).tolist()
+    given = 0
+    for s in sorted(speeds):
+        roots = spectrum.roots_at(s)
+        if roots is None:
+            continue
+        given += 1
+        full = assign_branches(engine.campbell, engine.model.solve(s))
+        lam = np.array([m.eigenvalue for m in full.modes])
+        assert roots.roots.size == lam.size
+        for k, root in enumerate(roots.roots):
+            j = int(np.abs(lam - root).argmin())
+            twin = full.modes[j]
+            assert abs(root - lam[j]) <= 1e-10 * abs(lam[j]), s
+            assert abs(root.real - lam[j].real) <= 1e-9 * abs(lam[j].real) + 2e-12 * abs(lam[j]), s
+            assert (roots.whirls[k], roots.branches[k]) == (twin.whirl, twin.branch), (s, root)
+    assert given > 270  # windows everywhere but near crossings and the lowest speeds
