@@ -260,3 +260,29 @@ def test_random_speeds_over_the_whole_range_agree_with_full_solves(engine: Monit
             assert abs(root.real - lam[j].real) <= 1e-9 * abs(lam[j].real) + 2e-12 * abs(lam[j]), s
             assert (roots.whirls[k], roots.branches[k]) == (twin.whirl, twin.branch), (s, root)
     assert given > 270  # windows everywhere but near crossings and the lowest speeds
+
+
+def test_a_sparse_fast_sweep_builds_few_windows(engine: MonitorEngine) -> None:
+    """50 Hz samples of a 15 rad/s^2 run-up (0.3 rad/s a sample, the shipped sample bag's stream):
+    a window narrower than 16 speed steps would serve too few samples to pay for its ~10 solves, so
+    the engine solves those samples exactly instead of building windows it would hardly use: the
+    windows it builds cost less than 1.5 solves a sample (without the rule: about 7), and every
+    state agrees with a full solve."""
+    fresh = MonitorEngine(engine.config, model=engine.model)
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 14.0, 0.02)
+    speeds = np.interp(t, [0.0, 1.0, 13.0, 14.0], [0.0, 0.0, 180.0, 180.0]) + rng.normal(0.0, 0.2, t.size)
+    solved = 0
+    for stamp, s in zip((t * 1e9).astype(np.int64).tolist(), speeds.tolist()):
+        state = fresh.process(stamp, s)
+        if not state.model_applies:
+            continue
+        solved += 1
+        full = assign_branches(fresh.campbell, fresh.model.solve(state.speed_filtered_rad_s))
+        lam = np.array([m.eigenvalue for m in full.modes])
+        for view in state.nearest_modes:
+            assert np.abs(lam - view.mode.eigenvalue).min() <= 1e-10 * abs(view.mode.eigenvalue)
+    counts = fresh.spectrum.counts
+    assert solved > 600
+    assert counts["windows"] + counts["failed"] < 60, counts  # without the rule: 666 (517 failed)
+    assert counts["solves"] + 2 * counts["labelled"] < 1.5 * solved, counts

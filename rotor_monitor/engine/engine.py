@@ -39,6 +39,9 @@ from rotor_monitor.physics.types import BearingCoefficients, CriticalSpeed, Mode
 
 NS = 1_000_000_000
 ORDER_TOLERANCE = 1e-9
+#: A speed window is used (and built) only if it is at least this many times the speed step from the
+#: last solved sample wide: at a fast sweep of sparse samples, solving each exactly is cheaper.
+WINDOW_SAMPLES = 16
 ONSET_SEARCH_ABOVE_RANGE = 0.25  # also look for an onset of instability this far above the range
 CONCERNS = (Concern.PROXIMITY, Concern.STABILITY, Concern.SPEED_INPUT)
 
@@ -231,6 +234,8 @@ class MonitorEngine:
         self._last_reject_ns: int | None = None
         self.spectrum = Spectrum(self.model, self.campbell, self.min_model_speed_rad_s)
         self._ahead: tuple[float, ...] = ()  # speeds whose windows idle time may build (work())
+        self._last_model_speed: float | None = None  # the filtered speed of the last sample solved
+        self._min_width = 0.0  # the narrowest window worth building at the speed step of the last sample
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
 
     # ------------------------------------------------------------------ set-up
@@ -360,7 +365,7 @@ class MonitorEngine:
         if spectrum.work():
             return True
         for speed in self._ahead:
-            if spectrum.prepare(speed):
+            if spectrum.prepare(speed, self._min_width):
                 return spectrum.work()
         return False
 
@@ -514,7 +519,11 @@ class MonitorEngine:
         window (:mod:`rotor_monitor.engine.spectrum`), or from a labelled full solve at this speed
         where no window is certified. Raises ModelNotApplicable.
         """
-        found = self.spectrum.at(speed)
+        last, self._last_model_speed = self._last_model_speed, speed
+        # a window pays for its ~10 solves only if the speed stays in it for WINDOW_SAMPLES samples
+        min_width = WINDOW_SAMPLES * abs(speed - last) if last is not None else 0.0
+        self._min_width = min_width
+        found = self.spectrum.at(speed, min_width)
         if found is not None:
             roots, bearings = found
             return roots, bearings if bearings is not None else self.model.bearing_coefficients(speed)

@@ -8,7 +8,7 @@ window is used only once it is certified: at its two ends and its centre (where 
 error of Chebyshev points peaks) the interpolant agrees with exact eigenvalues to CHECK_RTOL; at the
 two ends they come from labelled solves (eigenvectors, whirl, Campbell branch) and every root's whirl
 and branch are the same at both, with at most one change of the Campbell grid speed the branches
-are taken from in between; the roots are matched across the nodes unambiguously and stay apart. A
+are taken from in between; the roots are matched across the nodes and stay apart. A
 window that fails is split in two, down to MIN_LEVEL; where even that fails (a crossing, a label
 change, slow roll) the engine solves that sample exactly.
 
@@ -37,6 +37,7 @@ from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.optimize
 
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics import campbell as campbell_mod
@@ -61,8 +62,8 @@ CHECK_RE_RTOL = 1e-10
 #: at least the floor below (two LAPACK drivers disagree by ~1e-13 |lambda| on this model).
 SAFETY = 10.0
 ERROR_FLOOR_REL = 1e-13
-#: Matching the roots of neighbouring nodes: nearest predicted root within this fraction of its
-#: modulus, and less than half as far as the runner-up.
+#: Matching the roots of neighbouring nodes: each to a predicted root within this fraction of its
+#: modulus (the assignment of least total distance).
 MATCH_RTOL = 0.02
 #: Roots closer than this fraction of their modulus anywhere in a window (a repeated root, whose whirl
 #: the full solve calls degenerate): not certified there.
@@ -328,14 +329,21 @@ class Spectrum:
 
     # ------------------------------------------------------------------ per sample
 
-    def at(self, speed: float) -> tuple[Roots, tuple[BearingCoefficients, ...] | None] | None:
+    def at(
+        self, speed: float, min_width_rad_s: float = 0.0
+    ) -> tuple[Roots, tuple[BearingCoefficients, ...] | None] | None:
         """The labelled roots at this speed from its certified window, with the bearings if the window
-        certified them too; None where no window is certified or a damping sign is not certain."""
+        certified them too; None where no window at least ``min_width_rad_s`` wide is certified, or
+        where a damping sign is not certain (the caller then solves exactly)."""
         window = self.last_window
         level = _start_level(speed)
-        if window is None or not (window.low <= speed < window.high and level == self._last_level):
+        if window is None or not (
+            window.low <= speed < window.high
+            and level == self._last_level
+            and window.high - window.low >= min_width_rad_s
+        ):
             # (the same start level and a window holding both speeds: the same windows above it failed)
-            window = self.window(speed)
+            window = self.window(speed, min_width_rad_s)
             self.last_window, self._last_level = window, level
         if window is None:
             return None
@@ -350,19 +358,20 @@ class Spectrum:
         found = self.at(speed)
         return None if found is None else found[0]
 
-    def window(self, speed: float) -> Window | None:
-        """The certified window holding this speed at the widest level that certifies, built if need be."""
+    def window(self, speed: float, min_width_rad_s: float = 0.0) -> Window | None:
+        """The certified window holding this speed at the widest level that certifies (and is at least
+        ``min_width_rad_s`` wide), built if need be."""
         windows = self._windows
-        for key in _keys(speed):
+        for key in _keys(speed, min_width_rad_s):
             if key not in windows:
                 break
             if windows[key] is not None:
                 return windows[key]
         else:
             return None  # every level tried, none certifies
-        if self._pending is not None and not self._pending_keys.isdisjoint(_keys(speed)):
+        if self._pending is not None and not self._pending_keys.isdisjoint(_keys(speed, min_width_rad_s)):
             self.finish()  # the build in progress is this one's: complete it rather than start again
-        return _drive(self._window_steps(speed))
+        return _drive(self._window_steps(speed, min_width_rad_s))
 
     # ------------------------------------------------------------------ building ahead
 
@@ -374,23 +383,23 @@ class Spectrum:
         above, below = window.high, math.nextafter(window.low, 0.0)
         return (above, below) if rising else (below, above)
 
-    def ready(self, speed: float) -> bool:
+    def ready(self, speed: float, min_width_rad_s: float = 0.0) -> bool:
         """Whether :meth:`window` at this speed would build nothing."""
         windows = self._windows
-        for key in _keys(speed):
+        for key in _keys(speed, min_width_rad_s):
             if key not in windows:
                 return False
             if windows[key] is not None:
                 return True
         return True
 
-    def prepare(self, speed: float) -> bool:
+    def prepare(self, speed: float, min_width_rad_s: float = 0.0) -> bool:
         """Start building the window of this speed in steps (:meth:`work`), unless it is there or a build
         is already in progress; True if one was started. The window is the same whenever it is built."""
-        if self._pending is not None or self.ready(speed):
+        if self._pending is not None or self.ready(speed, min_width_rad_s):
             return False
-        self._pending = self._window_steps(speed)
-        self._pending_keys = set(_keys(speed))
+        self._pending = self._window_steps(speed, min_width_rad_s)
+        self._pending_keys = set(_keys(speed, min_width_rad_s))
         return True
 
     def work(self) -> bool:
@@ -413,10 +422,10 @@ class Spectrum:
 
     # ------------------------------------------------------------------ building
 
-    def _window_steps(self, speed: float) -> Iterator[None]:
+    def _window_steps(self, speed: float, min_width_rad_s: float = 0.0) -> Iterator[None]:
         """Build (yielding before each solve) and cache the windows :meth:`window` needs; its result."""
         windows = self._windows
-        for key in _keys(speed):
+        for key in _keys(speed, min_width_rad_s):
             if key in windows:
                 window = windows[key]
             else:
@@ -532,11 +541,15 @@ def _start_level(speed: float) -> int:
     return min(max(math.frexp(WINDOW_REL * speed)[1] - 1, MIN_LEVEL), MAX_LEVEL)
 
 
-def _keys(speed: float) -> Iterator[tuple[int, int]]:
-    """The windows holding this speed, widest (about WINDOW_REL of it) first: (level, index)."""
+def _keys(speed: float, min_width_rad_s: float = 0.0) -> Iterator[tuple[int, int]]:
+    """The windows holding this speed, widest (about WINDOW_REL of it) first, down to MIN_LEVEL or the
+    narrowest at least ``min_width_rad_s`` wide: (level, index)."""
     level = _start_level(speed)
     while level >= MIN_LEVEL:
-        yield level, math.floor(speed / math.ldexp(1.0, level))
+        width = math.ldexp(1.0, level)
+        if width < min_width_rad_s:
+            return
+        yield level, math.floor(speed / width)
         level -= 1
 
 
@@ -624,8 +637,11 @@ def _closest_between(coefficients: np.ndarray) -> float:
 
 
 def _match(values: np.ndarray, target: np.ndarray) -> list[int] | None:
-    """For each target root the position of its value: unique nearest, within MATCH_RTOL of its
-    modulus, and less than half as far as the runner-up; None when it is not clear-cut."""
+    """For each target root the position of its value: the assignment of least total distance
+    (each root its nearest value when those are all different), every match within MATCH_RTOL of
+    its modulus; None otherwise. A wrong pairing of two close roots is not ruled out here: the
+    window's checks against exact solves at its ends and centre reject it (an interpolant through
+    swapped values misses them by about the roots' distance, far above CHECK_RTOL)."""
     m = target.size
     if values.size != m:
         return None
@@ -634,15 +650,10 @@ def _match(values: np.ndarray, target: np.ndarray) -> list[int] | None:
     cost = np.abs(np.subtract.outer(target, values)) / np.abs(target)[:, None]
     best = cost.argmin(axis=1)
     if m > 1 and np.bincount(best, minlength=m).max() > 1:
+        best = scipy.optimize.linear_sum_assignment(cost)[1]  # rows come back in order
+    matched = cost[np.arange(m), best]
+    if not matched.max() <= MATCH_RTOL:
         return None
-    rows = np.arange(m)
-    matched = cost[rows, best]
-    if matched.max() > MATCH_RTOL:
-        return None
-    if m > 1:
-        cost[rows, best] = np.inf
-        if (matched > 0.5 * cost.min(axis=1)).any():
-            return None
     return best.tolist()
 
 
