@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 15002172097
+    nanoseconds: 15003659385
   starting_time:
-    nanoseconds_since_epoch: 1797615558440313405
-  message_count: 1430
+    nanoseconds_since_epoch: 1797617053627465044
+  message_count: 1432
   topics_with_message_count:
   - topic_metadata:
       name: /speed
@@ -116,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 20
+    message_count: 22
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -124,14 +124,14 @@ rosbag2_bagfile_information:
   files:
   - path: sample_runup_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797615558440313405
+      nanoseconds_since_epoch: 1797617053627465044
     duration:
-      nanoseconds: 15002172097
-    message_count: 1430
+      nanoseconds: 15003659385
+    message_count: 1432
   custom_data:
     rotor_monitor.software_version: 0.1.0
     rotor_monitor.config_sha256: 3cb6df5e0b0978adbedefaf876a2f837f02077d0239b765d0419aae2db660c4a
-    rotor_monitor.session: rotor_monitor_2026_12_18-17_39_18
+    rotor_monitor.session: rotor_monitor_2026_12_18-18_04_13
     rotor_monitor.blas_kernel: Haswell
     rotor_monitor.numpy_simd: X86_V3
     rotor_monitor.numpy_version: 2.4.6
