@@ -242,11 +242,15 @@ class BearingFit:
         same = (rows == first) | (np.isnan(rows) & np.isnan(first))
         constant_cols = same.all(axis=0)
         copies: list[tuple[int, int]] = []
+        seen: dict[bytes, int] = {}
         for j in range(rows.shape[1]):
-            for k in range(j):
-                if not constant_cols[j] and (rows[:, j] == rows[:, k]).all():
-                    copies.append((j, k))
-                    break
+            if constant_cols[j]:
+                continue
+            key = rows[:, j].tobytes()
+            if key in seen:
+                copies.append((j, seen[key]))
+            else:
+                seen[key] = j
         copied = {j for j, _ in copies}
         varying = np.array([j for j in range(rows.shape[1]) if not constant_cols[j] and j not in copied], dtype=np.intp)
         sub = rows[:, varying]
@@ -616,24 +620,23 @@ def _closest(roots: np.ndarray) -> float:
     return float((d.min(axis=1) / np.abs(roots)).min())
 
 
-_FINE = np.polynomial.chebyshev.chebvander(np.linspace(-1.0, 1.0, 65), NODES - 1)
+_FINE = np.polynomial.chebyshev.chebvander(np.linspace(-1.0, 1.0, 33), NODES - 1)
 
 
 def _closest_between(coefficients: np.ndarray) -> float:
     """A lower bound of how close two interpolated roots come anywhere in the window, relative to the
-    smaller modulus: on 64 sub-intervals, the smaller end distance less the change across it."""
-    roots = _FINE @ coefficients  # (65, m)
+    smaller modulus: on 32 sub-intervals, the smaller end distance less the change across it."""
+    roots = _FINE @ coefficients  # (33, m)
     m = roots.shape[1]
     if m < 2:
         return math.inf
-    diff = roots[:, :, None] - roots[:, None, :]
+    i, j = np.triu_indices(m, 1)
+    diff = roots[:, i] - roots[:, j]
     size = np.abs(roots)
-    scale = np.minimum(size[:, :, None], size[:, None, :])
+    scale = np.minimum(size[:, i], size[:, j])
     distance = np.abs(diff) / scale
     change = np.abs(np.diff(diff, axis=0)) / np.minimum(scale[1:], scale[:-1])
-    bound = np.minimum(distance[1:], distance[:-1]) - change
-    bound[:, np.arange(m), np.arange(m)] = np.inf
-    return float(bound.min())
+    return float((np.minimum(distance[1:], distance[:-1]) - change).min())
 
 
 def _match(values: np.ndarray, target: np.ndarray) -> list[int] | None:
