@@ -15,13 +15,14 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*")),
     ],
-    install_requires=["setuptools"],
+    # the Python libraries a pip install needs (versions: requirements.lock); ROS packages come from ROS
+    install_requires=["setuptools", "numpy", "scipy", "PyYAML", "matplotlib", "rosbags", "mcap", "mcap-ros2-support"],
     zip_safe=True,
     maintainer="rotor_monitor maintainers",
     maintainer_email="maintainers@rotor-monitor.invalid",
     description="Online rotor condition monitoring for multi-stage centrifugal pumps",
     license="Apache-2.0",
-    tests_require=["pytest"],
+    tests_require=["pytest", "pytest-timeout", "hypothesis", "psutil"],
     python_requires=">=3.10",
     entry_points={
         "console_scripts": [

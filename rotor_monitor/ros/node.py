@@ -13,6 +13,7 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+import rclpy.logging
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -583,7 +584,14 @@ class RotorMonitorNode(Node):
     # ------------------------------------------------------------------ shutdown
 
     def close(self) -> None:
-        """Close the subscription first, then finish the recording, then the node. Idempotent."""
+        """Close the subscription first, then finish the recording, then the node. Idempotent.
+
+        Once SIGINT/SIGTERM has shut the context down, the last line ("recording finished") is
+        written after the node is destroyed: the node's logger would also publish it to /rosout
+        through a publisher whose context is gone, and rcl then printed 'Failed to publish log
+        message to rosout' after every Ctrl-C. A logger of the same name without the node writes to
+        the console only.
+        """
         if self._closed:
             return
         self._closed = True
@@ -591,12 +599,20 @@ class RotorMonitorNode(Node):
             with contextlib.suppress(Exception):  # shutting down anyway
                 self.destroy_subscription(self._subscription)
             self._subscription = None
+        line = ""
         if self._recorder is not None:
             status = self._recorder.close()
             self._recorder = None
+            line = f"recording finished: {status.path} ({status.message})"
+        name = self.get_logger().name
+        alive = self.context.ok()
+        if line and alive:
             with contextlib.suppress(Exception):  # logging may be gone at interpreter exit
-                self.get_logger().info(f"recording finished: {status.path} ({status.message})")
+                self.get_logger().info(line)
         self.destroy_node()
+        if line and not alive:
+            with contextlib.suppress(Exception):
+                rclpy.logging.get_logger(name).info(line)
 
 
 def _source_stamp(info: object) -> int:

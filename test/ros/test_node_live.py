@@ -431,6 +431,7 @@ def test_several_pumps_in_one_process_and_sigterm(ns, tmp_path, executor):
     assert len(messages(probe, "/p2/rotor_monitor/campbell")) == 1, probe.tail()
     assert proc.stop(signal.SIGTERM, 30) == 0, proc.tail()
     assert proc.stderr.count("recording finished") == 2, proc.tail()
+    assert "Failed to publish log message to rosout" not in proc.stderr, proc.tail()  # SIGTERM, two nodes
 
     # The recording of pump 2 holds every speed sample as received and one state per sample.
     from mcap.reader import make_reader

@@ -414,6 +414,8 @@ def test_a_ctrl_c_storm_ends_run_with_exit_0_and_a_complete_bag(tmp_path):
     text = err_path.read_text()
     assert code == 0, (code, signals, text[-3000:])
     assert "Traceback" not in text, text[-3000:]
+    assert "recording finished" in text, text[-3000:]
+    assert "Failed to publish log message to rosout" not in text, text[-3000:]  # logged after shutdown
     (bag,) = (tmp_path / "bags").iterdir()
     meta = read_metadata(bag)
     assert meta is not None, sorted(p.name for p in bag.iterdir())
