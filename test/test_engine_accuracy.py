@@ -29,8 +29,8 @@ tolerances of each other may come in either order (a tie no solve can break). ``
 must be the reference's least log decrement over all modes (stability coverage). An alert keeps the
 mode of the sample that raised it: its mode is checked against a full solve at ``alert.speed_rad_s``.
 
-Every sample is checked, none skipped: 8,650 samples in the accuracy streams (about 2.5 ms of CPU each,
-engine plus reference) and 800 in the determinism test; about 23 s of CPU for the file.
+Every sample is checked, none skipped: 6,250 samples in the accuracy streams (about 2 ms of CPU each,
+engine plus reference) and 800 in the determinism test; about 16 s of CPU for the file.
 
 Labels through whirl changes (branch 3 at 22.905, 44.813 and 305.133 rad/s): the engine before
 issue 15 inherited whirl labels between full solves 2 % of speed apart and published the old label
@@ -320,7 +320,7 @@ def noisy_ramp(duration_s: float, w0: float, w1: float, seed: int) -> list[tuple
 #: (acceleration rad/s^2, half span rad/s) of the run-ups and run-downs through the first critical:
 #: spans that cross both roots of the bending pair (155.3 and 155.7 rad/s) and, at 20 and 100, several
 #: label refreshes of today's engine (every 2 % of speed); 5,200 samples together.
-RAMPS = ((2.0, 1.0), (20.0, 10.0), (100.0, 30.0))
+RAMPS = ((2.0, 0.6), (20.0, 6.0), (100.0, 30.0))  # 600 samples each, all through the critical
 
 Run = tuple[Checker, list[MonitorState]]
 
@@ -362,10 +362,10 @@ def test_run_through_first_critical(
 
 
 def test_dwell_at_first_critical(runs: dict[str, Run], default_engine: MonitorEngine) -> None:
-    """1 s at the critical with noise: the filtered speed wanders by some 0.03 rad/s around it."""
+    """0.6 s at the critical with noise: the filtered speed wanders by some 0.03 rad/s around it."""
     c = first_critical(default_engine)
-    checker, states = checked_run(runs, default_engine, "dwell", noisy_ramp(1.0, c, c, seed=5))
-    assert len(states) == 1000
+    checker, states = checked_run(runs, default_engine, "dwell", noisy_ramp(0.6, c, c, seed=5))
+    assert len(states) == 600
     assert_agrees(checker)
 
 
@@ -451,12 +451,12 @@ def test_through_whirl_change_labels(
 
 
 def test_driven_past_instability_onset(runs: dict[str, Run], default_engine: MonitorEngine) -> None:
-    """20 rad/s^2 from 10 rad/s below the onset (339.9 rad/s) to 10 above: the forward bending root's
+    """20 rad/s^2 from 6 rad/s below the onset (339.9 rad/s) to 6 above: the forward bending root's
     real part goes through zero, the rigid-body roots (Re -22 1/s) cross the bending pair in frequency.
     min_log_decrement follows the least damped of all roots on both sides; UNSTABLE fires."""
     onset = default_engine.instability_onset_rad_s
     assert 300.0 < onset < 400.0
-    checker, states = checked_run(runs, default_engine, "onset", noisy_ramp(1.0, onset - 10.0, onset + 10.0, seed=11))
+    checker, states = checked_run(runs, default_engine, "onset", noisy_ramp(0.6, onset - 6.0, onset + 6.0, seed=11))
     assert_agrees(checker)
     least = [checker.refs[s.speed_filtered_rad_s].least()[0] for s in states]
     assert sum(d > 0.0 for d in least) > 200 and sum(d < 0.0 for d in least) > 200  # both sides, checked

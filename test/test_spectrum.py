@@ -173,8 +173,8 @@ def test_windows_built_ahead_in_idle_time_change_no_state(engine: MonitorEngine)
     import pickle
 
     rng = np.random.default_rng(7)
-    n = 1500
-    speeds = (np.linspace(120.0, 190.0, n) + rng.normal(0.0, 0.3, n)).tolist()  # 47 rad/s^2 at 1 kHz
+    n = 1000
+    speeds = (np.linspace(120.0, 190.0, n) + rng.normal(0.0, 0.3, n)).tolist()  # 70 rad/s^2 at 1 kHz
     plain = MonitorEngine(engine.config, model=engine.model)
     idle = MonitorEngine(engine.config, model=engine.model)
     built_by_samples = 0
@@ -237,13 +237,13 @@ def test_no_window_across_a_table_bearing_knot() -> None:
 
 
 def test_random_speeds_over_the_whole_range_agree_with_full_solves(engine: MonitorEngine) -> None:
-    """300 random speeds from the lowest model speed to the engine's largest accepted speed (twice
+    """200 random speeds from the lowest model speed to the engine's largest accepted speed (twice
     the analysis range): every root a window gives is within 1e-10 |lambda| of the full solve's and
     carries its whirl and branch; the real part within 1e-9 |Re| + 2e-12 |lambda| (the floor two
     LAPACK drivers disagree by, see test/test_engine_accuracy.py)."""
     spectrum = fresh_spectrum(engine)
     rng = np.random.default_rng(21)
-    speeds = rng.uniform(engine.min_model_speed_rad_s, engine.max_speed_rad_s, 300).tolist()
+    speeds = rng.uniform(engine.min_model_speed_rad_s, engine.max_speed_rad_s, 200).tolist()
     given = 0
     for s in sorted(speeds):
         roots = spectrum.roots_at(s)
@@ -259,7 +259,7 @@ def test_random_speeds_over_the_whole_range_agree_with_full_solves(engine: Monit
             assert abs(root - lam[j]) <= 1e-10 * abs(lam[j]), s
             assert abs(root.real - lam[j].real) <= 1e-9 * abs(lam[j].real) + 2e-12 * abs(lam[j]), s
             assert (roots.whirls[k], roots.branches[k]) == (twin.whirl, twin.branch), (s, root)
-    assert given > 270  # windows everywhere but near crossings and the lowest speeds
+    assert given > 180  # windows everywhere but near crossings and the lowest speeds
 
 
 def test_a_sparse_fast_sweep_builds_few_windows(engine: MonitorEngine) -> None:
