@@ -68,7 +68,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_params_files(ros_args, MAX_CONFIG_BYTES)
         return int(args.func(args) or 0)
     except RotorMonitorError as exc:
-        print(f"rotor-monitor {args.command}: error: {printable(exc)}", file=sys.stderr)
+        command = " ".join(c for c in (args.command, getattr(args, "bag_command", None)) if c)
+        print(f"rotor-monitor {command}: error: {printable(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

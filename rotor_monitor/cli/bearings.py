@@ -15,7 +15,14 @@ import math
 
 import numpy as np
 
-from rotor_monitor.cli.common import add_config_argument, add_output_arguments, emit, load_config_arg, parse_speeds
+from rotor_monitor.cli.common import (
+    add_config_argument,
+    add_output_arguments,
+    emit,
+    load_config_arg,
+    parse_speeds,
+    plain_text,
+)
 from rotor_monitor.physics.bearings import BearingSweep
 from rotor_monitor.physics.finite import finite_bearing_sweeps
 from rotor_monitor.text import printable
@@ -40,7 +47,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "bearings",
         help="bearing eccentricity, attitude and stiffness/damping coefficients versus speed",
-        description=__doc__,
+        description=plain_text(__doc__),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_config_argument(parser)

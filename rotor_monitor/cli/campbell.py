@@ -24,6 +24,7 @@ from rotor_monitor.cli.common import (
     load_config_arg,
     parse_orders,
     parse_speeds,
+    plain_text,
 )
 from rotor_monitor.cli.progress import counted
 from rotor_monitor.physics.campbell import CampbellResult, campbell
@@ -38,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "campbell",
         help="Campbell diagram, critical speeds (with damping and amplification factor) and stability",
-        description=__doc__,
+        description=plain_text(__doc__),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_config_argument(parser)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import tempfile
 from collections.abc import Callable, Mapping
@@ -134,3 +135,9 @@ def emit(
             raise RotorMonitorError(f"cannot write {printable(out)}: {exc.strerror or exc}") from None
     write_file(out, data)
     print(f"wrote {printable(out)}", file=sys.stderr)
+
+
+def plain_text(docstring: str | None) -> str:
+    """A module docstring as --help text: without reST markup (``code``, :role:`target`)."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", docstring or "")
+    return text.replace("``", "")

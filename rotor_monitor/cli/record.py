@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("-o", "--output", type=Path, required=True, help="bag directory to create (must not exist)")
     parser.add_argument("--max-bag-size", type=int, default=0, metavar="BYTES", help="split files beyond this size")
     parser.add_argument("--max-bag-duration", type=float, default=0.0, metavar="S", help="split files beyond this")
-    parser.add_argument("--compression", choices=("none", "zstd"), default="none", help="MCAP chunk compression")
+    parser.add_argument("--compression", choices=("none", "zstd", "lz4"), default="none", help="MCAP chunk compression")
     parser.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S seconds (0: never)")
     parser.add_argument("--quiet", action="store_true", help="print no summary")
     parser.set_defaults(func=run)

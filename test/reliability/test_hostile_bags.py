@@ -313,14 +313,14 @@ def test_repair_of_damaged_bag_keeps_every_byte(session: Path, tmp_path: Path, n
     before = snapshot(tmp_path)
     # Into a new directory: the input is left exactly as it was.
     code, _, err = run_cli(["bag", "repair", str(bag), "-o", str(tmp_path / "fixed")])
-    assert_clean_outcome(code, err, "bag")
+    assert_clean_outcome(code, err, "bag repair")
     assert snapshot(tmp_path) == {**before, **{k: v for k, v in snapshot(tmp_path).items() if k.startswith("fixed")}}
     valid = name != "schema_code_injection"
     if code == 0:
         _check_repaired(tmp_path / "fixed", valid)
     # In place: the originals survive (as they were or as *.torn), nothing outside the bag moves.
     code, _, err = run_cli(["bag", "repair", str(bag)])
-    assert_clean_outcome(code, err, "bag")
+    assert_clean_outcome(code, err, "bag repair")
     after = snapshot(tmp_path)
     outside_before = {k: v for k, v in before.items() if not k.startswith("bag/")}
     outside_after = {k: v for k, v in after.items() if not k.startswith(("bag/", "fixed"))}
@@ -352,7 +352,7 @@ def test_random_cut_and_flips_repair_or_clear_error(session: Path, tmp_path_fact
     original = bytes(data[: int(cut_at * len(data))])
     f.write_bytes(original)
     code, _, err = run_cli(["bag", "repair", str(bag)])
-    assert_clean_outcome(code, err, "bag")
+    assert_clean_outcome(code, err, "bag repair")
     assert hashlib.sha256(original).hexdigest() in set(snapshot(bag).values())
     if code == 0:
         _check_repaired(bag)

@@ -130,7 +130,7 @@ def sentinels_intact(cwd: Path) -> None:
 def test_a_regular_file_is_not_a_bag(work: Path, command: list[str]) -> None:
     (work / "f").write_text("hi\n")
     proc = rotor_monitor(*command, "f", cwd=work)
-    refused(proc, command[0], "f is not a bag", "metadata.yaml")
+    refused(proc, " ".join(command), "f is not a bag", "metadata.yaml")  # as typed: "bag info"
     sentinels_intact(work)
     assert sorted(p.name for p in work.iterdir()) == ["bearings.png", "campbell.png", "f", "keep.txt"]
 
@@ -146,7 +146,7 @@ def test_directories_a_fifo_and_a_device_are_not_bags(work: Path) -> None:
         ("fifo", "fifo is not a bag"),
         ("/dev/null", "/dev/null is not a bag"),
     ):
-        refused(rotor_monitor("bag", "info", bag, cwd=work, timeout=60), "bag", fragment)
+        refused(rotor_monitor("bag", "info", bag, cwd=work, timeout=60), "bag info", fragment)
     refused(rotor_monitor("replay", "fifo", cwd=work, timeout=60), "replay", "fifo is not a bag")
     sentinels_intact(work)
 
@@ -159,7 +159,7 @@ def test_a_fifo_inside_a_bag_is_never_opened(work: Path) -> None:
         os.mkfifo(bag / mcap.name)  # a reader opening it would wait forever for a writer
     for command in (["bag", "info", "fifobag"], ["replay", "fifobag", "-o", "out"], ["report", "fifobag", "-o", "rep"]):
         proc = rotor_monitor(*command, cwd=work, timeout=60)
-        refused(proc, command[0], "is not a regular file (a FIFO")
+        refused(proc, " ".join(command[:2]) if command[0] == "bag" else command[0], "is not a regular file (a FIFO")
     assert not (work / "out").exists() and not (work / "rep").exists()
     sentinels_intact(work)
 
@@ -174,9 +174,10 @@ def test_a_fifo_as_metadata_yaml_is_never_opened_nor_replaced(work: Path) -> Non
     commands = (["bag", "info", "fifometa"], ["replay", "fifometa", "-o", "out"], ["report", "fifometa", "-o", "rep"])
     for command in commands:
         proc = rotor_monitor(*command, cwd=work, timeout=60)
-        refused(proc, command[0], "metadata.yaml is not a regular file")
+        named = " ".join(command[:2]) if command[0] == "bag" else command[0]  # "bag info" as typed
+        refused(proc, named, "metadata.yaml is not a regular file")
     proc = rotor_monitor("bag", "repair", "fifometa", cwd=work, timeout=60)
-    refused(proc, "bag", "refusing to repair fifometa: fifometa/metadata.yaml is not a regular file")
+    refused(proc, "bag repair", "refusing to repair fifometa: fifometa/metadata.yaml is not a regular file")
     assert stat.S_ISFIFO(os.lstat(bag / "metadata.yaml").st_mode)
     mcaps = [m.name for m in SAMPLE_BAG.glob("*.mcap")]
     assert sorted(p.name for p in bag.iterdir()) == sorted(["metadata.yaml", *mcaps])
@@ -362,7 +363,7 @@ def test_control_characters_in_an_error_line_are_escaped(work: Path) -> None:
     name = "bag\nFAKE\x1b[31m"
     (work / name).write_text("hi\n")
     proc = rotor_monitor("bag", "info", name, cwd=work)
-    line = refused(proc, "bag", "bag\\nFAKE\\x1b[31m is not a bag")
+    line = refused(proc, "bag info", "bag\\nFAKE\\x1b[31m is not a bag")
     assert "\x1b" not in line
 
 

@@ -227,7 +227,7 @@ def test_repair_refuses_a_link_planted_in_the_bag(world, name: str) -> None:
     (torn / name).symlink_to(outside)
     before = snapshot(root)
     proc = run_cli(proj, "bag", "repair", str(torn))
-    assert_refused(proc, "bag", f"{torn / name} is a symbolic link", "refusing to repair")
+    assert_refused(proc, "bag repair", f"{torn / name} is a symbolic link", "refusing to repair")
     assert changed(before, snapshot(root)) == set()
     assert outside.read_text() == "precious: true\n"
 
@@ -243,7 +243,7 @@ def test_repair_output_rules(world) -> None:
         (root / "data", "it is a parent of the input"),
         (root / "foreign", "refusing to overwrite"),
     ]:
-        assert_refused(run_cli(proj, "bag", "repair", str(torn), "-o", str(target)), "bag", why)
+        assert_refused(run_cli(proj, "bag", "repair", str(torn), "-o", str(target)), "bag repair", why)
     assert changed(before, snapshot(root)) == set()
     proc = run_cli(proj, "bag", "repair", str(torn), "-o", str(root / "fixed"))
     assert proc.returncode == 0, proc.stderr
@@ -364,7 +364,8 @@ def _attack(tmp_path: Path, monkeypatch, capsys, command: list[str], choice: str
     else:
         assert rc == 2, (target, err)
         assert "Traceback" not in err and err.count("\n") == 1, err
-        assert err.startswith(f"rotor-monitor {command[0]}: error: "), err
+        typed = " ".join(command[:2]) if command[0] == "bag" else command[0]  # "bag repair", as typed
+        assert err.startswith(f"rotor-monitor {typed}: error: "), err
         assert changed(before, after) == set(), (target, changed(before, after))
     shutil.rmtree(root)
 
