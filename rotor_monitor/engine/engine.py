@@ -233,7 +233,7 @@ class MonitorEngine:
         self._stale = False
         self._last_reject_ns: int | None = None
         self.spectrum = Spectrum(self.model, self.campbell, self.min_model_speed_rad_s)
-        self._ahead: tuple[float, ...] = ()  # speeds whose windows idle time may build (work())
+        self._rising: bool | None = None  # the speed trend's sign at the last solved sample (work())
         self._last_model_speed: float | None = None  # the filtered speed of the last sample solved
         self._min_width = 0.0  # the narrowest window worth building at the speed step of the last sample
         self._orders = np.array([w.order for w in mon.watched_orders], dtype=float)
@@ -364,7 +364,9 @@ class MonitorEngine:
         spectrum = self.spectrum
         if spectrum.work():
             return True
-        for speed in self._ahead:
+        if self._rising is None:  # the last sample had no model solve: no window to build next to
+            return False
+        for speed in spectrum.neighbours(self._rising):
             if spectrum.prepare(speed, self._min_width):
                 return spectrum.work()
         return False
@@ -480,7 +482,7 @@ class MonitorEngine:
             )
 
         proximities = self._proximities(speed) if speed > 0.0 else ()
-        self._ahead = self.spectrum.neighbours(acceleration >= 0.0) if modes is not None else ()
+        self._rising = acceleration >= 0.0 if modes is not None else None
         if modes is not None:
             self._proximity_wants(stamp, speed, acceleration, proximities, wants)
             min_logdec, views = self._stability_wants(speed, modes, wants)

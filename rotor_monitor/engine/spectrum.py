@@ -41,7 +41,7 @@ import scipy.optimize
 
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics import campbell as campbell_mod
-from rotor_monitor.physics.modal import DEGENERATE_RTOL
+from rotor_monitor.physics.modal import DEGENERATE_RTOL, modes_from_roots
 from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, value_of
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -74,7 +74,7 @@ MAX_SOLUTIONS = 64  # cached labelled solves (window ends are shared by neighbou
 _NODE_X = np.cos((2.0 * np.arange(NODES)[::-1] + 1.0) * np.pi / (2.0 * NODES))  # ascending in (-1, 1)
 _FROM_VALUES = np.linalg.inv(np.polynomial.chebyshev.chebvander(_NODE_X, NODES - 1))  # coefficients = this @ values
 _CHECK_X = (-1.0, 0.0, 1.0)
-_TWO_PI = 2.0 * math.pi
+_CHECK_T = np.polynomial.chebyshev.chebvander(np.array(_CHECK_X), NODES - 1)  # T_k at the checks, a row each
 
 try:  # numpy's own LAPACK gufunc behind np.linalg.eigvals, without the wrapper's checks (~10 us)
     from numpy.linalg import _umath_linalg
@@ -128,26 +128,14 @@ class Roots:
         )
 
     def modes(self, picks: list[int]) -> list[Mode]:
-        """Mode objects for the roots at positions ``picks`` (scalar math: a state needs a handful)."""
-        out = []
-        values = self.roots[picks].tolist()
-        indices = self.indices[picks].tolist()
+        """Mode objects for the roots at positions ``picks`` (a state carries a handful)."""
         whirls, branches = self.whirls, self.branches
-        for k, lam, index in zip(picks, values, indices):
-            re, im = lam.real, lam.imag
-            out.append(
-                value_of(
-                    Mode,
-                    index=index,
-                    eigenvalue=lam,
-                    frequency_rad_s=im,
-                    damping_ratio=-re / abs(lam),
-                    log_decrement=-_TWO_PI * re / im,
-                    whirl=whirls[k],
-                    branch=branches[k],
-                )
-            )
-        return out
+        return modes_from_roots(
+            self.indices[picks].tolist(),
+            self.roots[picks].tolist(),
+            [whirls[k] for k in picks],
+            [branches[k] for k in picks],
+        )
 
 
 class Window:
@@ -262,8 +250,7 @@ class BearingFit:
             k = _PER_BEARING * i
             scale[k + 2 : k + 6] = scale[k + 2 : k + 6].max()
             scale[k + 6 : k + 10] = scale[k + 6 : k + 10].max()
-        for x, row in zip(_CHECK_X, checked):
-            t = np.polynomial.chebyshev.chebvander(np.array([x]), NODES - 1)[0]
+        for t, row in zip(_CHECK_T, checked):
             error = np.abs(t @ coefficients - row[varying])
             if not (error <= BEARING_RTOL * scale[varying]).all():
                 return None
@@ -517,11 +504,10 @@ class Spectrum:
             return None  # a label changes inside the window
         checks = [first.roots, centre, last.roots[order]]
         coefficients = _FROM_VALUES @ np.array(values)  # (NODES, m)
-        if min(track.closest, _closest_between(coefficients)) <= SEPARATION_RTOL:
+        if _closest_between(coefficients) <= SEPARATION_RTOL:  # the nodes and ends included
             return None
         misfit = np.zeros(m)
-        for x, exact in zip(_CHECK_X, checks):
-            t = np.polynomial.chebyshev.chebvander(np.array([x]), NODES - 1)[0]
+        for t, exact in zip(_CHECK_T, checks):
             interpolated = t @ coefficients
             size = np.abs(exact)
             error = np.abs(interpolated - exact)
@@ -575,11 +561,10 @@ def _positive(eigenvalues: np.ndarray, m: int, real_count: int) -> np.ndarray | 
 
 
 class _Track:
-    """Roots followed along increasing speed, by nearest predicted root (clear-cut or nothing)."""
+    """Roots followed along increasing speed, each matched to its predicted place (see :func:`_match`)."""
 
     def __init__(self, speed: float, roots: np.ndarray) -> None:
         self.points: list[tuple[float, np.ndarray]] = [(speed, roots)]
-        self.closest = _closest(roots)
 
     def _predicted(self, speed: float) -> np.ndarray:
         """Where the roots go at this speed: Lagrange extrapolation through the last (up to) three points."""
@@ -596,28 +581,17 @@ class _Track:
         return out
 
     def permutation(self, speed: float, values: np.ndarray) -> list[int] | None:
-        """Position in ``values`` of each followed root (and follow them there), or None if not clear-cut."""
+        """Position in ``values`` of each followed root (and follow them there), or None if none matches."""
         order = _match(values, self._predicted(speed))
         if order is None:
             return None
-        matched = values[order]
-        self.closest = min(self.closest, _closest(matched))
-        self.points.append((speed, matched))
+        self.points.append((speed, values[order]))
         return order
 
     def follow(self, speed: float, values: np.ndarray) -> np.ndarray | None:
-        """The values in the order of the followed roots, or None if not clear-cut."""
+        """The values in the order of the followed roots, or None if none matches."""
         order = self.permutation(speed, values)
         return None if order is None else values[order]
-
-
-def _closest(roots: np.ndarray) -> float:
-    """The smallest distance between two roots, relative to the smaller modulus (inf for one root)."""
-    if roots.size < 2:
-        return math.inf
-    d = np.abs(np.subtract.outer(roots, roots))
-    np.fill_diagonal(d, np.inf)
-    return float((d.min(axis=1) / np.abs(roots)).min())
 
 
 _FINE = np.polynomial.chebyshev.chebvander(np.linspace(-1.0, 1.0, 33), NODES - 1)

@@ -27,6 +27,7 @@ import numpy as np
 
 from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, value_of
 
+_TWO_PI = 2.0 * np.pi
 #: Two roots count as repeated when |lambda_i - lambda_j| <= this times |lambda_i|.
 DEGENERATE_RTOL = 1e-6
 #: Nodes whose orbit amplitude is below this fraction of the largest are ignored for whirl.
@@ -171,16 +172,29 @@ def _mode(index: int, eigenvalue: complex, frequency: float, zeta: float, logdec
 
 
 def modes_from_roots(
-    indices: Sequence[int], roots: np.ndarray, whirls: Sequence[Whirl], branches: Sequence[int]
+    indices: Sequence[int], roots: Sequence[complex], whirls: Sequence[Whirl], branches: Sequence[int]
 ) -> list[Mode]:
-    """Modes for roots (Im > 0) whose whirl and branch are known from elsewhere (a nearby full solve)."""
-    roots = np.asarray(roots, dtype=complex)
-    re, im = roots.real, roots.imag
-    zeta = -re / np.abs(roots)
-    logdec = -2.0 * np.pi * re / im
-    out = list(map(_mode, indices, roots.tolist(), im.tolist(), zeta.tolist(), logdec.tolist(), whirls))
-    for mode, branch in zip(out, branches):
-        mode.__dict__["branch"] = int(branch)
+    """Modes for roots (Im > 0) whose whirl and branch are known from elsewhere (a labelled solve).
+
+    Scalar math, one Mode at a time: the engine builds a handful per sample, where numpy's per-call
+    cost on such short arrays is more than the arithmetic.
+    """
+    out = []
+    for index, lam, whirl, branch in zip(indices, roots, whirls, branches):
+        lam = complex(lam)
+        re, im = lam.real, lam.imag
+        out.append(
+            value_of(
+                Mode,
+                index=int(index),
+                eigenvalue=lam,
+                frequency_rad_s=im,
+                damping_ratio=-re / abs(lam),
+                log_decrement=-_TWO_PI * re / im,
+                whirl=whirl,
+                branch=int(branch),
+            )
+        )
     return out
 
 
