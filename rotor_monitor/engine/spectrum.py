@@ -170,13 +170,13 @@ class Window:
             t.append(two_x * t[-1] - t[-2])
         return np.array(t)
 
-    def values(self, speed: float) -> np.ndarray:
-        """Every root (Im > 0) at this speed, in the order of the labels."""
-        return self.basis(speed) @ self.coefficients
+    def values(self, speed: float, basis: np.ndarray | None = None) -> np.ndarray:
+        """Every root (Im > 0) at this speed, in the order of the labels (``basis``: :meth:`basis` there)."""
+        return (self.basis(speed) if basis is None else basis) @ self.coefficients
 
     def roots(self, speed: float, basis: np.ndarray | None = None) -> Roots | None:
         """The labelled roots at this speed; None where a root's damping sign is not certain."""
-        values = (self.basis(speed) if basis is None else basis) @ self.coefficients
+        values = self.values(speed, basis)
         if (np.abs(values.real) <= self.bound).any():
             return None
         labels = self.labels
@@ -297,10 +297,8 @@ class Spectrum:
         self.min_speed_rad_s = float(min_speed_rad_s)
         self._windows: OrderedDict[tuple[int, int], Window | None] = OrderedDict()
         self._solutions: OrderedDict[float, ModalSolution | None] = OrderedDict()
-        grid = np.asarray(campbell.speeds_rad_s, dtype=float)[
-            [k for k, s in enumerate(campbell.model_solutions) if s is not None]
-        ]
-        # where the nearest Campbell grid speed (hence the branch reference) changes
+        # where the nearest Campbell grid speed, hence branch_ids' reference, changes (its own grid)
+        grid = np.asarray(campbell_mod._valid_speeds(campbell), dtype=float)
         self._switches = 0.5 * (grid[1:] + grid[:-1])
         # where a bearing's coefficients are not analytic (a table's speeds): no window across one
         breaks = {float(v) for b in model.bearings for v in getattr(b, "breakpoints_rad_s", ())}
@@ -352,14 +350,9 @@ class Spectrum:
     def window(self, speed: float, min_width_rad_s: float = 0.0) -> Window | None:
         """The certified window holding this speed at the widest level that certifies (and is at least
         ``min_width_rad_s`` wide), built if need be."""
-        windows = self._windows
-        for key in _keys(speed, min_width_rad_s):
-            if key not in windows:
-                break
-            if windows[key] is not None:
-                return windows[key]
-        else:
-            return None  # every level tried, none certifies
+        known, window = self._cached(speed, min_width_rad_s)
+        if known:
+            return window
         if self._pending is not None and not self._pending_keys.isdisjoint(_keys(speed, min_width_rad_s)):
             self.finish()  # the build in progress is this one's: complete it rather than start again
         return _drive(self._window_steps(speed, min_width_rad_s))
@@ -376,13 +369,18 @@ class Spectrum:
 
     def ready(self, speed: float, min_width_rad_s: float = 0.0) -> bool:
         """Whether :meth:`window` at this speed would build nothing."""
+        return self._cached(speed, min_width_rad_s)[0]
+
+    def _cached(self, speed: float, min_width_rad_s: float) -> tuple[bool, Window | None]:
+        """(True, what :meth:`window` gives) when the cache decides it without a build, else (False, None):
+        the widest certified window holding the speed, or None when every level was tried and failed."""
         windows = self._windows
         for key in _keys(speed, min_width_rad_s):
             if key not in windows:
-                return False
+                return False, None
             if windows[key] is not None:
-                return True
-        return True
+                return True, windows[key]
+        return True, None
 
     def prepare(self, speed: float, min_width_rad_s: float = 0.0) -> bool:
         """Start building the window of this speed in steps (:meth:`work`), unless it is there or a build

@@ -61,22 +61,14 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
         timeout_ns = 0 if idle else max(int((next_round - now) * 1e9), 0)
         try:
             if len(subs) == 1:  # the common case, without an ExitStack per wait (~10 us)
-                sub = subs[0]
-                with context.handle, sub.handle:
-                    wait_set.clear_entities()
-                    wait_set.add_subscription(sub.handle)
-                    wait_set.wait(timeout_ns)
-                    ready = wait_set.get_ready_entities("subscription")
+                with context.handle, subs[0].handle:
+                    ready = _wait_ready(wait_set, subs, timeout_ns)
             else:
                 with contextlib.ExitStack() as stack:
                     stack.enter_context(context.handle)
                     for sub in subs:
                         stack.enter_context(sub.handle)
-                    wait_set.clear_entities()
-                    for sub in subs:
-                        wait_set.add_subscription(sub.handle)
-                    wait_set.wait(timeout_ns)
-                    ready = wait_set.get_ready_entities("subscription")
+                    ready = _wait_ready(wait_set, subs, timeout_ns)
         except Exception:  # a subscription destroyed meanwhile (parameter change, shutdown): look again
             if not context.ok():
                 return
@@ -89,6 +81,16 @@ def spin_fast(executor: Any, nodes: Sequence[Any], *, executor_period_s: float =
             if sub is not None and sub.handle.pointer in ready:
                 node.drain_speed(DRAIN_PER_WAKE)
         idle = True
+
+
+def _wait_ready(wait_set: Any, subs: tuple[Any, ...], timeout_ns: int) -> Any:
+    """Wait up to ``timeout_ns`` for any of these subscriptions (their handles and the context's
+    held by the caller); the ready ones."""
+    wait_set.clear_entities()
+    for sub in subs:
+        wait_set.add_subscription(sub.handle)
+    wait_set.wait(timeout_ns)
+    return wait_set.get_ready_entities("subscription")
 
 
 def _idle_step(node: Any) -> bool:
