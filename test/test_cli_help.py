@@ -12,6 +12,7 @@ import pytest
 from rotor_monitor.cli import build_parser, main
 
 REPO = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, "-c", "import sys; from rotor_monitor.cli import main; sys.exit(main())"]
 MARKUP = re.compile(r"``|:(func|class|mod|meth|attr|data):`")
 
 
@@ -47,7 +48,7 @@ def test_record_offers_every_compression_the_recorder_has() -> None:
     from rotor_monitor.recording.session import COMPRESSIONS
 
     out = subprocess.run(
-        [sys.executable, "-c", "import sys; from rotor_monitor.cli import main; sys.exit(main())", "record", "--help"],
+        [*CLI, "record", "--help"],
         capture_output=True, text=True, cwd=REPO, check=True,
     ).stdout  # fmt: skip
     offered = re.search(r"--compression \{([^}]*)\}", out)
@@ -57,8 +58,7 @@ def test_record_offers_every_compression_the_recorder_has() -> None:
 
 def test_an_error_of_bag_info_names_bag_info(tmp_path: Path) -> None:
     proc = subprocess.run(
-        [sys.executable, "-c", "import sys; from rotor_monitor.cli import main; sys.exit(main())", "bag", "info",
-         str(tmp_path / "missing")],
+        [*CLI, "bag", "info", str(tmp_path / "missing")],
         capture_output=True, text=True, cwd=tmp_path, check=False,
     )  # fmt: skip
     assert proc.returncode == 2

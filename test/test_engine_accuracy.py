@@ -319,8 +319,8 @@ def noisy_ramp(duration_s: float, w0: float, w1: float, seed: int) -> list[tuple
 
 #: (acceleration rad/s^2, half span rad/s) of the run-ups and run-downs through the first critical:
 #: spans that cross both roots of the bending pair (155.3 and 155.7 rad/s) and, at 20 and 100, several
-#: label refreshes of today's engine (every 2 % of speed); 5,200 samples together.
-RAMPS = ((2.0, 0.6), (20.0, 6.0), (100.0, 30.0))  # 600 samples each, all through the critical
+#: speed windows; 600 samples each, 3,600 together.
+RAMPS = ((2.0, 0.6), (20.0, 6.0), (100.0, 30.0))
 
 Run = tuple[Checker, list[MonitorState]]
 
