@@ -54,8 +54,8 @@ def assert_same_solution(got: ModalSolution, want: ModalSolution) -> None:
         assert a.dtype == b.dtype and a.shape == b.shape and a.strides == b.strides, name
         assert np.array_equal(a, b), name
         assert not a.flags.writeable, name
-    assert [m.__dict__ for m in got.modes] == [m.__dict__ for m in want.modes]
-    assert [m.__dict__ for m in got.overdamped] == [m.__dict__ for m in want.overdamped]
+    assert got.modes == want.modes
+    assert got.overdamped == want.overdamped
     for m in (*got.modes, *got.overdamped):
         assert type(m.index) is int and type(m.eigenvalue) is complex and type(m.frequency_rad_s) is float
     assert [b.as_dict() for b in got.bearings] == [b.as_dict() for b in want.bearings]

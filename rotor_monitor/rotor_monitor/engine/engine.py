@@ -39,11 +39,11 @@ from rotor_monitor.engine.state import (
 )
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics.rotor import RotorModel, unsolvable_as_error
-from rotor_monitor.physics.types import BearingCoefficients
+from rotor_monitor.physics.types import BearingCoefficients, builder
 
-#: ``value_of`` inlined on the per-sample path (``_new(cls)``, then its ``__dict__.update``): the same
-#: object, without a Python call that packs its fields into one more dict (~1 us a value object).
-_new = object.__new__
+#: ``value_of`` inlined on the per-sample path: a state and a case state are built as these, then given
+#: their class (:func:`~rotor_monitor.physics.types.builder`), without a Python call per value object
+_STATE, _CASE = builder(MonitorState), builder(CaseState)
 
 
 class MonitorEngine:
@@ -394,27 +394,27 @@ class MonitorEngine:
             events.extend(alerts.reconcile(stamp, speed, wants))
         first = case_states[0]
         active, levels, level = alerts.now()
-        state = _new(MonitorState)  # value_of, inlined: the one state of every sample
-        fields = state.__dict__
-        fields["stamp_ns"] = stamp
-        fields["speed_raw_rad_s"] = raw
-        fields["speed_filtered_rad_s"] = speed
-        fields["acceleration_rad_s2"] = acceleration
-        fields["model_applies"] = applies
-        fields["model_note"] = note
-        fields["bearings"] = bearings
-        fields["nearest_modes"] = views
-        fields["critical_below"] = first.critical_below  # the state's own fields are the first case's
-        fields["critical_above"] = first.critical_above
-        fields["min_log_decrement"] = min_logdec
-        fields["instability_onset_rad_s"] = self.instability_onset_rad_s
-        fields["level"] = level
-        fields["levels"] = dict(levels)
-        fields["active_alerts"] = active
-        fields["events"] = tuple(events)
-        fields["samples_accepted"] = self._accepted
-        fields["samples_rejected"] = self._rejected
-        fields["cases"] = tuple(case_states)
+        state = _STATE()  # value_of, inlined: the one state of every sample
+        state.stamp_ns = stamp
+        state.speed_raw_rad_s = raw
+        state.speed_filtered_rad_s = speed
+        state.acceleration_rad_s2 = acceleration
+        state.model_applies = applies
+        state.model_note = note
+        state.bearings = bearings
+        state.nearest_modes = views
+        state.critical_below = first.critical_below  # the state's own fields are the first case's
+        state.critical_above = first.critical_above
+        state.min_log_decrement = min_logdec
+        state.instability_onset_rad_s = self.instability_onset_rad_s
+        state.level = level
+        state.levels = dict(levels)
+        state.active_alerts = active
+        state.events = tuple(events)
+        state.samples_accepted = self._accepted
+        state.samples_rejected = self._rejected
+        state.cases = tuple(case_states)
+        state.__class__ = MonitorState
         return state  # type: ignore[no-any-return]
 
     @staticmethod
@@ -422,15 +422,15 @@ class MonitorEngine:
         case: CaseRun, speed: float, views: tuple, min_logdec: float, orbits: tuple[ElementOrbit, ...]
     ) -> CaseState:
         below, above = nearest_criticals(case, speed) if speed > 0.0 else (None, None)
-        state = _new(CaseState)  # value_of, inlined: one per governing case and sample
-        fields = state.__dict__
-        fields["name"] = case.case.name
-        fields["critical_below"] = below
-        fields["critical_above"] = above
-        fields["nearest_modes"] = views
-        fields["min_log_decrement"] = min_logdec
-        fields["instability_onset_rad_s"] = case.instability_onset_rad_s
-        fields["orbits"] = orbits
+        state = _CASE()  # value_of, inlined: one per governing case and sample
+        state.name = case.case.name
+        state.critical_below = below
+        state.critical_above = above
+        state.nearest_modes = views
+        state.min_log_decrement = min_logdec
+        state.instability_onset_rad_s = case.instability_onset_rad_s
+        state.orbits = orbits
+        state.__class__ = CaseState
         return state  # type: ignore[no-any-return]
 
 

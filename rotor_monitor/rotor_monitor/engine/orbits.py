@@ -36,7 +36,7 @@ from rotor_monitor.engine.state import Concern, ElementOrbit, Level
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics.response import Unbalance, antinode, force_vector, grade_unbalance
 from rotor_monitor.physics.rotor import DOF_PER_NODE, RotorModel
-from rotor_monitor.physics.types import CriticalSpeed
+from rotor_monitor.physics.types import CriticalSpeed, builder
 
 if TYPE_CHECKING:  # cases builds the Orbits of a case
     from rotor_monitor.engine.cases import CaseRun
@@ -50,7 +50,7 @@ GRID_STEP_MAX = 2e-2
 MIN_GRID_SPEED_RAD_S = 1.0
 #: A rub-risk alert, once up, clears when the orbit falls this far (fraction of the clearance) below the limit.
 RUB_HYSTERESIS = 0.02
-_new = object.__new__
+_ORBIT = builder(ElementOrbit)  # an ElementOrbit is built as this, then given its class
 
 #: Grid speeds kept per case (beyond it the cache starts afresh: correct, slower).
 GRID_CACHE_LIMIT = 100_000
@@ -279,14 +279,14 @@ class Orbits:
             x = a * w0 + b * w1 + c * w2 + d * w3
             iy = 1j * (e * w0 + f * w1 + g * w2 + h * w3)
             major = (abs(x + iy) + abs(x - iy)) * 0.5
-            orbit = _new(ElementOrbit)  # value_of, inlined (one per element and sample)
-            fields = orbit.__dict__
-            fields["element"] = element
-            fields["index"] = index
-            fields["node"] = node
-            fields["major_semi_axis_m"] = major
-            fields["running_clearance_m"] = clearance
-            fields["clearance_fraction"] = major / clearance
+            orbit = _ORBIT()  # value_of, inlined (one per element and sample)
+            orbit.element = element
+            orbit.index = index
+            orbit.node = node
+            orbit.major_semi_axis_m = major
+            orbit.running_clearance_m = clearance
+            orbit.clearance_fraction = major / clearance
+            orbit.__class__ = ElementOrbit
             out.append(orbit)
         return tuple(out)
 
@@ -295,15 +295,14 @@ class Orbits:
         out = []
         for (element, index, node, clearance), row in zip(self.elements, self._rows):
             a = major[row]
-            orbit = _new(ElementOrbit)  # value_of, inlined
-            orbit.__dict__.update(
-                element=element,
-                index=index,
-                node=node,
-                major_semi_axis_m=a,
-                running_clearance_m=clearance,
-                clearance_fraction=a / clearance,
-            )
+            orbit = _ORBIT()  # value_of, inlined
+            orbit.element = element
+            orbit.index = index
+            orbit.node = node
+            orbit.major_semi_axis_m = a
+            orbit.running_clearance_m = clearance
+            orbit.clearance_fraction = a / clearance
+            orbit.__class__ = ElementOrbit
             out.append(orbit)
         return tuple(out)
 

@@ -16,8 +16,9 @@ from rotor_monitor.engine.alerts import AlertBook, Want, Wants
 from rotor_monitor.engine.cases import CaseRun, WatchedCritical
 from rotor_monitor.engine.signal import NS
 from rotor_monitor.engine.state import Concern, CriticalProximity, Level
+from rotor_monitor.physics.types import builder
 
-_new = object.__new__  # value_of, inlined (per sample)
+_PROXIMITY = builder(CriticalProximity)  # value_of, inlined (per sample): built as this, then given its class
 OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
 
 
@@ -32,13 +33,13 @@ def nearest_criticals(case: CaseRun, speed: float) -> tuple[CriticalProximity | 
 
 
 def _proximity(speed: float, watched: WatchedCritical, side: str, required_pct: float) -> CriticalProximity:
-    proximity = _new(CriticalProximity)  # value_of, inlined
-    fields = proximity.__dict__
-    fields["critical"] = critical = watched.critical
-    fields["order_label"] = watched.label
-    fields["required_margin_pct"] = required_pct
-    fields["actual_margin_pct"] = abs(speed - critical.speed_rad_s) / speed * 100.0  # actual_margin_pct, speed > 0
-    fields["side"] = side
+    proximity = _PROXIMITY()  # value_of, inlined
+    proximity.critical = critical = watched.critical
+    proximity.order_label = watched.label
+    proximity.required_margin_pct = required_pct
+    proximity.actual_margin_pct = abs(speed - critical.speed_rad_s) / speed * 100.0  # speed > 0
+    proximity.side = side
+    proximity.__class__ = CriticalProximity
     return proximity  # type: ignore[no-any-return]
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 from rotor_monitor.engine.spectrum import NODES
 from rotor_monitor.engine.state import ModeView
-from rotor_monitor.physics.types import Mode, Whirl, value_of
+from rotor_monitor.physics.types import Mode, Whirl, builder, value_of
 
 if TYPE_CHECKING:  # pragma: no cover
     from rotor_monitor.engine.spectrum import Roots, Window
@@ -45,6 +45,8 @@ _GRID_T = np.polynomial.chebyshev.chebvander(_GRID_X, NODES - 1)  # T_k at the s
 _CENTRE_T = np.polynomial.chebyshev.chebvander(np.zeros(1), NODES - 1)[0]  # T_k at the centre
 _K_SQUARED = np.arange(NODES, dtype=float) ** 2  # bounds |T_k'| on [-1, 1]
 _TWO_PI = 2.0 * math.pi
+#: a Mode and a ModeView are built as these, then given their class (see :func:`builder`)
+_MODE, _VIEW = builder(Mode), builder(ModeView)
 
 
 @dataclass(frozen=True)
@@ -87,16 +89,16 @@ class Picked:
 def _mode(index: int, lam: complex, whirl: Whirl, branch: int) -> Mode:
     """The Mode of a root with these labels (the operations of :meth:`Selection.at`)."""
     re, im = lam.real, lam.imag
-    mode = object.__new__(Mode)  # value_of, inlined
-    fields = mode.__dict__
-    fields["index"] = index
-    fields["eigenvalue"] = lam
-    fields["frequency_rad_s"] = im
-    fields["damping_ratio"] = -re / abs(lam)
-    fields["log_decrement"] = -_TWO_PI * re / im
-    fields["whirl"] = whirl
-    fields["branch"] = branch
-    return mode  # type: ignore[no-any-return]
+    mode = _MODE()  # value_of, inlined
+    mode.index = index
+    mode.eigenvalue = lam
+    mode.frequency_rad_s = im
+    mode.damping_ratio = -re / abs(lam)
+    mode.log_decrement = -_TWO_PI * re / im
+    mode.whirl = whirl
+    mode.branch = branch
+    mode.__class__ = Mode
+    return mode  # type: ignore[return-value]
 
 
 _ARANGES: dict[int, np.ndarray] = {}
@@ -229,22 +231,22 @@ class Selection:
             picked.least_log_decrement = -_TWO_PI * lam.real / lam.imag
         for (index, whirl, branch, shown), lam in zip(self._eager, roots):
             re, im = lam.real, lam.imag
-            mode = new(Mode)
-            fields = mode.__dict__
-            fields["index"] = index
-            fields["eigenvalue"] = lam
-            fields["frequency_rad_s"] = im
-            fields["damping_ratio"] = -re / abs(lam)
-            fields["log_decrement"] = -_TWO_PI * re / im
-            fields["whirl"] = whirl
-            fields["branch"] = branch
+            mode = _MODE()
+            mode.index = index
+            mode.eigenvalue = lam
+            mode.frequency_rad_s = im
+            mode.damping_ratio = -re / abs(lam)
+            mode.log_decrement = -_TWO_PI * re / im
+            mode.whirl = whirl
+            mode.branch = branch
+            mode.__class__ = Mode
             modes.append(mode)
             if shown:  # (the shown roots are the first picks, in their order)
-                view = new(ModeView)
-                fields = view.__dict__
-                fields["mode"] = mode
-                fields["nearest_order"] = order
-                fields["order_separation_pct"] = abs(im - line) / line * 100.0
+                view = _VIEW()
+                view.mode = mode
+                view.nearest_order = order
+                view.order_separation_pct = abs(im - line) / line * 100.0
+                view.__class__ = ModeView
                 nearest.append(view)
         picked.nearest = tuple(nearest)
         least, weakest = self.least, self.weakest

@@ -42,7 +42,7 @@ import scipy.optimize
 from rotor_monitor.errors import ModelNotApplicable
 from rotor_monitor.physics import campbell as campbell_mod
 from rotor_monitor.physics.modal import DEGENERATE_RTOL, modes_from_roots
-from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, builder
 
 if TYPE_CHECKING:  # pragma: no cover
     from rotor_monitor.physics.campbell import CampbellResult
@@ -202,6 +202,7 @@ class Window:
 
 #: Bearing coefficients as one row per speed: eccentricity ratio, attitude angle, K (4), C (4).
 _PER_BEARING = 10
+_BEARING = builder(BearingCoefficients)  # built as this, then given its class (value_of, inlined)
 #: Certified when, at the window's ends and centre, every interpolated coefficient is within this
 #: fraction of its matrix's (or its own) largest value over the window.
 BEARING_RTOL = 1e-12
@@ -302,20 +303,19 @@ class BearingFit:
         matrices = values[self._matrices]  # per bearing: K, C
         matrices.setflags(write=False)
         scalars = values.tolist()
-        new = object.__new__  # value_of, inlined (per sample)
         out = []
         k = 0
         for node, model, load, eccentricity, attitude in self._layout:
-            bearing = new(BearingCoefficients)
-            fields = bearing.__dict__
-            fields["node"] = node
-            fields["model"] = model
-            fields["speed_rad_s"] = speed
-            fields["static_load_n"] = load
-            fields["eccentricity_ratio"] = scalars[eccentricity]
-            fields["attitude_angle_rad"] = scalars[attitude]
-            fields["stiffness_n_m"] = matrices[k]
-            fields["damping_n_s_m"] = matrices[k + 1]
+            bearing = _BEARING()  # value_of, inlined (per sample)
+            bearing.node = node
+            bearing.model = model
+            bearing.speed_rad_s = speed
+            bearing.static_load_n = load
+            bearing.eccentricity_ratio = scalars[eccentricity]
+            bearing.attitude_angle_rad = scalars[attitude]
+            bearing.stiffness_n_m = matrices[k]
+            bearing.damping_n_s_m = matrices[k + 1]
+            bearing.__class__ = BearingCoefficients
             out.append(bearing)
             k += 2
         return tuple(out)

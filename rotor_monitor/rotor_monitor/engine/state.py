@@ -30,7 +30,7 @@ class Concern:
     CONDITION = "rotor_condition"  # probes' vectors against the model (engine/condition.py)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class CriticalProximity:
     """A critical speed seen from the running speed, with the API 684 margins."""
 
@@ -41,7 +41,7 @@ class CriticalProximity:
     side: str  # "below" or "above" the running speed
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ModeView:
     """A mode at the running speed, seen against the nearest watched order line."""
 
@@ -50,7 +50,7 @@ class ModeView:
     order_separation_pct: float  # |f - n speed| / (n speed) * 100
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ElementOrbit:
     """The predicted 1x unbalance orbit at one bearing or seal at the running speed
     (:mod:`rotor_monitor.engine.orbits`)."""
@@ -63,7 +63,7 @@ class ElementOrbit:
     clearance_fraction: float  # major_semi_axis_m / running_clearance_m (NaN without a clearance)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class CaseState:
     """One governing clearance case at the running speed: its nearest criticals with their margins,
     its modes nearest the watched order lines, its least log decrement and onset, its orbits."""
@@ -106,7 +106,7 @@ class Rejection:
     reason: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class MonitorState:
     """What the monitor knows after one accepted speed sample."""
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, value_of
+from rotor_monitor.physics.types import BearingCoefficients, ModalSolution, Mode, Whirl, builder, value_of
 
 _TWO_PI = 2.0 * np.pi
 #: Two roots count as repeated when |lambda_i - lambda_j| <= this times |lambda_i|.
@@ -180,20 +180,19 @@ def modes_from_roots(
     cost on such short arrays is more than the arithmetic.
     """
     out = []
-    new = object.__new__  # value_of, inlined (a handful per sample)
+    make = builder(Mode)  # value_of, inlined (a handful per sample)
     for index, lam, whirl, branch in zip(indices, roots, whirls, branches):
         lam = complex(lam)
         re, im = lam.real, lam.imag
-        mode = new(Mode)
-        mode.__dict__.update(
-            index=int(index),
-            eigenvalue=lam,
-            frequency_rad_s=im,
-            damping_ratio=-re / abs(lam),
-            log_decrement=-_TWO_PI * re / im,
-            whirl=whirl,
-            branch=int(branch),
-        )
+        mode = make()
+        mode.index = int(index)
+        mode.eigenvalue = lam
+        mode.frequency_rad_s = im
+        mode.damping_ratio = -re / abs(lam)
+        mode.log_decrement = -_TWO_PI * re / im
+        mode.whirl = whirl
+        mode.branch = int(branch)
+        mode.__class__ = Mode
         out.append(mode)
     return out
 

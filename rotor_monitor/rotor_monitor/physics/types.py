@@ -15,14 +15,36 @@ import numpy as np
 def value_of(cls: type, **fields: object) -> object:
     """An instance of the frozen dataclass ``cls`` from all of its fields, given in field order.
 
-    The same object as ``cls(**fields)`` gives (same ``__dict__``, so equal and pickled to the same
-    bytes) without the generated frozen ``__init__``, which sets every field through
-    object.__setattr__: about three times faster, for the value objects built at every speed
-    sample (modes, bearing coefficients, monitoring states).
+    The same object as ``cls(**fields)`` gives (equal, and pickled to the same bytes) without the
+    generated frozen ``__init__``, which sets every field through object.__setattr__: about three
+    times faster, for the value objects built at every speed sample (modes, bearing coefficients,
+    monitoring states). A slotted one (``slots=True``) is made through its :func:`builder`.
     """
-    obj = object.__new__(cls)
-    obj.__dict__.update(fields)
+    make = _BUILDERS.get(cls) or ("__slots__" in cls.__dict__ and builder(cls))
+    if not make:
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+    obj = make()
+    for name, value in fields.items():
+        setattr(obj, name, value)
+    obj.__class__ = cls
     return obj
+
+
+_BUILDERS: dict[type, type] = {}
+
+
+def builder(cls: type) -> type:
+    """A plain class with the slots of the frozen slotted dataclass ``cls``, to build a ``cls`` fast:
+    make one, set every field as an attribute, then ``obj.__class__ = cls`` (the same layout, so
+    CPython allows it; from then on the object is a frozen ``cls`` like any other). About half the
+    cost of a ``__dict__``-based value object, freeing included (no dict): the hot path builds
+    fifteen of them per speed sample."""
+    made = _BUILDERS.get(cls)
+    if made is None:
+        made = _BUILDERS[cls] = type(f"_{cls.__name__}Fields", (), {"__slots__": cls.__slots__})
+    return made
 
 
 def frozen_array(values: object, dtype: type = float) -> np.ndarray:
@@ -43,7 +65,7 @@ class Whirl(str, Enum):
     PLANAR = "planar"  # straight-line orbit at every node (e.g. anisotropic support at rest)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class BearingCoefficients:
     """Linearised bearing at one speed: film force on the journal f = -K q - C q_dot.
 
@@ -82,7 +104,7 @@ class BearingCoefficients:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Mode:
     """One eigenvalue of the state matrix, read as a whirl mode.
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from rotor_monitor.physics.types import ModalSolution, Mode, Whirl, frozen_array
+from rotor_monitor.physics.types import ModalSolution, Mode, Whirl, builder, frozen_array
 
 #: Weight of the frequency-distance penalty against 1 - MAC in the assignment cost.
 FREQUENCY_WEIGHT = 0.2
@@ -99,13 +99,20 @@ def _relabel(solution: ModalSolution, branch_ids: Sequence[int]) -> ModalSolutio
     """A copy of ``solution`` whose modes carry ``branch_ids``.
 
     Hot path of the live monitor (assign_branches at every speed sample): the frozen value objects
-    are copied field for field through their ``__dict__`` instead of re-running ``__init__``.
+    are copied field for field (through :func:`builder`) instead of re-running ``__init__``.
     """
     modes = []
+    make = builder(Mode)
     for m, b in zip(solution.modes, branch_ids):
-        new = object.__new__(Mode)
-        new.__dict__.update(m.__dict__)
-        new.__dict__["branch"] = int(b)
+        new = make()
+        new.index = m.index
+        new.eigenvalue = m.eigenvalue
+        new.frequency_rad_s = m.frequency_rad_s
+        new.damping_ratio = m.damping_ratio
+        new.log_decrement = m.log_decrement
+        new.whirl = m.whirl
+        new.branch = int(b)
+        new.__class__ = Mode
         modes.append(new)
     out = object.__new__(ModalSolution)
     out.__dict__.update(solution.__dict__)
