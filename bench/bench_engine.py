@@ -15,7 +15,10 @@ solve, a new interpolation window); the max and the share of time in samples abo
 say how lumpy it is. Baseline: bare ``np.linalg.eigvals`` of the state matrix at the current
 sample's speed, one solve after every ``--eig-every`` samples of the same loop, so the host's state
 shifts both alike. Ratio = mean engine CPU / median eigvals CPU (the amortized cost in bare
-eigensolves); targets (issue 15): <= 0.5 for (a), <= 0.1 for (b); (c) and (d) printed.
+eigensolves); targets (issue 15): <= 0.5 for (a), <= 0.1 for (b); (c) and (d) printed. The timers'
+own cost (time.thread_time is a system call, about 1 us, and part of every interval measured) is
+measured in the same loop as an empty interval and taken off every engine and eigvals figure; the
+ratio with it left in is printed beside.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import argparse
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -78,15 +81,28 @@ class Result:
     eig_wall_s: np.ndarray
     rejected: int
     size: int = 48  # the state matrix's order
+    #: the timers' own cost inside every interval (an empty one between the same clock reads, one per
+    #: block of the same loop): thread_time is a system call (about 1 us), in each sample's figure too
+    timer_cpu_s: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+    @property
+    def timer_s(self) -> float:
+        """Median CPU time of an empty interval (s), subtracted from every engine and eigvals figure."""
+        return float(np.median(self.timer_cpu_s))
 
     @property
     def mean_s(self) -> float:
-        """Amortized CPU time per sample (s): every sample counted."""
-        return float(np.mean(self.engine_cpu_s))
+        """Amortized CPU time per sample (s): every sample counted, the timers' own cost taken off."""
+        return float(np.mean(self.engine_cpu_s)) - self.timer_s
 
     @property
     def eig_median_s(self) -> float:
-        return float(np.median(self.eig_cpu_s))
+        return float(np.median(self.eig_cpu_s)) - self.timer_s
+
+    @property
+    def raw_ratio(self) -> float:
+        """The ratio with the timers' cost left in both figures."""
+        return float(np.mean(self.engine_cpu_s) / np.median(self.eig_cpu_s))
 
     @property
     def ratio(self) -> float:
@@ -95,7 +111,8 @@ class Result:
     def fifths(self) -> list[float]:
         """The ratio over each fifth of the run (does it drift with the host or along the profile?)."""
         engine, eig = np.array_split(self.engine_cpu_s, 5), np.array_split(self.eig_cpu_s, 5)
-        return [float(np.mean(e) / np.median(b)) for e, b in zip(engine, eig)]
+        timer = self.timer_s
+        return [float((np.mean(e) - timer) / (np.median(b) - timer)) for e, b in zip(engine, eig)]
 
 
 def run(config: Config, scenario: Scenario, scale: float, eig_every: int, seed: int) -> Result:
@@ -108,7 +125,7 @@ def run(config: Config, scenario: Scenario, scale: float, eig_every: int, seed: 
     model = engine.model
     engine_cpu, engine_wall = np.empty(n), np.empty(n)
     m = -(-n // eig_every)
-    eig_cpu, eig_wall = np.empty(m), np.empty(m)
+    eig_cpu, eig_wall, timer_cpu = np.empty(m), np.empty(m), np.empty(m)
     wall, cpu, eigvals = time.perf_counter, time.thread_time, np.linalg.eigvals
     rejected = 0
     for k, start in enumerate(range(0, n, eig_every)):
@@ -124,7 +141,12 @@ def run(config: Config, scenario: Scenario, scale: float, eig_every: int, seed: 
         eigvals(a)
         t2, c2 = wall(), cpu()
         eig_cpu[k], eig_wall[k] = c2 - c1, t2 - t1
-    return Result(scenario, n, startup, engine_cpu, engine_wall, eig_cpu, eig_wall, rejected, 2 * model.n_dof)
+        c1, t1 = cpu(), wall()  # nothing: the timers' own cost
+        t2, c2 = wall(), cpu()
+        timer_cpu[k] = c2 - c1
+    return Result(
+        scenario, n, startup, engine_cpu, engine_wall, eig_cpu, eig_wall, rejected, 2 * model.n_dof, timer_cpu
+    )
 
 
 #: Issue 17: with clearance cases, a sample of the 20 rad/s^2 run-up at most 1.5 bare eigvals of one
@@ -142,7 +164,7 @@ def verdict(r: Result) -> str:
 
 def report(r: Result, criticals: str) -> None:
     s, us = r.scenario, 1e6
-    e, w, eig = r.engine_cpu_s, r.engine_wall_s, r.eig_cpu_s
+    e, w, eig = r.engine_cpu_s - r.timer_s, r.engine_wall_s, r.eig_cpu_s - r.timer_s  # CPU: timers' cost off
     worst = int(np.argmax(e))
     spikes = e > SPIKE_EIGVALS * r.eig_median_s
     print(f"({s.key}) {s.title}: {r.samples} samples at 1 kHz, noise {NOISE_RAD_S:g} rad/s, fresh engine ({criticals})")
@@ -166,9 +188,14 @@ def report(r: Result, criticals: str) -> None:
         f"{np.median(r.eig_wall_s) * us:7.1f} us"
     )
     print(
-        f"    ratio mean engine CPU / median eigvals CPU = {r.ratio:.3f} ({verdict(r)}); median/median "
-        f"{np.median(e) / r.eig_median_s:.3f}; wall mean/mean {np.mean(w) / np.mean(r.eig_wall_s):.3f}; "
-        f"per fifth of the run {' '.join(f'{x:.2f}' for x in r.fifths())}"
+        f"    timers' own cost in each interval (an empty one, median of {len(r.timer_cpu_s)}): "
+        f"{r.timer_s * us:.2f} us CPU, taken off every engine and eigvals figure above and below"
+    )
+    print(
+        f"    ratio mean engine CPU / median eigvals CPU = {r.ratio:.3f} ({verdict(r)}); with the timers' cost "
+        f"left in {r.raw_ratio:.3f}; median/median {np.median(e) / r.eig_median_s:.3f}; wall "
+        f"mean/mean {np.mean(w) / np.mean(r.eig_wall_s):.3f}; per fifth of the run "
+        f"{' '.join(f'{x:.2f}' for x in r.fifths())}"
     )
 
 
