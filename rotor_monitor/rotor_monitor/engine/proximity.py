@@ -25,7 +25,9 @@ OK, WARN, ERROR = Level.OK, Level.WARN, Level.ERROR
 def nearest_criticals(case: CaseRun, speed: float) -> tuple[CriticalProximity | None, CriticalProximity | None]:
     """The watched critical nearest below (at or under) this speed (rad/s, > 0) and the nearest
     above it, seen from it; None where there is none (the first of equal ones)."""
-    below, above = case.nearest_watched(speed)
+    low, high, below, above = case._nearest  # (nearest_watched's pair, kept while the speed stays between)
+    if not low <= speed < high:
+        below, above = case.nearest_watched(speed)
     return (
         None if below is None else _proximity(speed, below, "below", below.margin_if_below_pct),
         None if above is None else _proximity(speed, above, "above", above.margin_if_above_pct),

@@ -70,7 +70,7 @@ class Stability:
                     partial(_low_damping_text, weakest, case.of_case, mon.min_log_decrement),
                     mode=weakest,
                 )
-        return float(least_log_decrement), picked.nearest
+        return least_log_decrement, picked.nearest  # (a float: -2 pi Re / Im)
 
 
 # the alerts' texts, made only when an alert is raised or changed (``of``: the case's ", case ..." or "")
