@@ -9,6 +9,7 @@ import os
 import re
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -189,23 +190,67 @@ def test_live_view_formatting_plain_and_coloured() -> None:
     assert not ANSI.search(out) and out.count("[###") == 1
 
 
+# The two end-to-end demos below play their profiles in real time (about 15 s each, at about half a
+# core), each in a network + mount namespace of its own (the demo unshares as root), so nothing of one
+# can reach the other. The fixture starts every one of them the run has selected at once, when the
+# first of them needs it; each test then waits for its own and checks it exactly as if it had run
+# alone (CI time: they overlap instead of running one after the other, about 25 s).
+PUMP = PACKAGE / "config" / "multistage_pump.yaml"
+DEMO_ARGS = {
+    "test_quick_demo_end_to_end": lambda work: ["demo", "--quick", "--bags", str(work / "bags"),
+                                                "--out", str(work / "out")],
+    "test_worn_pump_demo_end_to_end": lambda work: ["demo", "--quick", "--no-report", "--config", str(PUMP), "--worn",
+                                                    "--bags", str(work / "bags"), "--out", str(work / "out")],
+}  # fmt: skip
+
+
+@dataclass
+class DemoRun:
+    """One `rotor-monitor ARGS` demo process, started ahead of its test."""
+
+    work: Path
+    popen: subprocess.Popen
+
+    def result(self, timeout_s: float) -> subprocess.CompletedProcess:
+        try:
+            out, err = self.popen.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            out, err = self.popen.communicate()
+            message = f"the demo did not end within {timeout_s:g} s:\n{out[-4000:]}\n{err[-3000:]}"
+            raise AssertionError(message) from None
+        return subprocess.CompletedProcess(self.popen.args, self.popen.returncode, out, err)
+
+
+@pytest.fixture(scope="module")
+def demos(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    selected = {item.originalname for item in request.session.items if item.module is request.module}
+    env = with_dds_env(os.environ)
+    env.pop("ROS_DOMAIN_ID", None)
+    runs: dict[str, DemoRun] = {}
+    try:
+        for name, args in DEMO_ARGS.items():
+            if name in selected:
+                work = tmp_path_factory.mktemp(name.removeprefix("test_"))
+                popen = subprocess.Popen([sys.executable, "-c", CLI_CODE, *args(work)], stdout=subprocess.PIPE,
+                                         stderr=subprocess.PIPE, text=True, cwd=REPO, env=env)  # fmt: skip
+                runs[name] = DemoRun(work, popen)
+        yield runs
+    finally:
+        for run in runs.values():
+            if run.popen.poll() is None:
+                run.popen.kill()
+                run.popen.communicate()
+
+
 @pytest.mark.timeout(180)
-def test_quick_demo_end_to_end(tmp_path: Path) -> None:
+def test_quick_demo_end_to_end(demos: dict[str, DemoRun]) -> None:
     """`rotor-monitor demo --quick`: exit 0, the bag and report it prints exist, every check passed."""
     from test.test_report import generic_analyzers, matches, mcap_messages
 
-    env = with_dds_env(os.environ)
-    env.pop("ROS_DOMAIN_ID", None)
-    bags, out = tmp_path / "bags", tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-c", CLI_CODE, "demo", "--quick", "--bags", str(bags), "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=170,
-        cwd=REPO,
-        env=env,
-        check=False,
-    )
+    run = demos["test_quick_demo_end_to_end"]
+    bags, out = run.work / "bags", run.work / "out"
+    proc = run.result(170)
     output = proc.stdout
     assert proc.returncode == 0, f"stdout:\n{output[-4000:]}\nstderr:\n{proc.stderr[-3000:]}"
     assert not ANSI.search(output)  # stdout is a pipe: no colours
@@ -291,7 +336,9 @@ def test_live_view_shows_the_critical_nearest_its_margin_over_the_governing_case
 
 
 @pytest.mark.timeout(240)
-def test_worn_pump_demo_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_worn_pump_demo_end_to_end(
+    demos: dict[str, DemoRun], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """`rotor-monitor demo --quick --config multistage_pump.yaml --worn`: the node runs the as-new model,
     the simulated pump's seals are worn to 3 times as new and its four probes' 1x vectors come at every
     revolution. Every check passes (CRITICAL_SHIFT and SEAL_WEAR too); ~/condition came over DDS to the
@@ -307,15 +354,8 @@ def test_worn_pump_demo_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture
     from rotor_monitor.ros.vibration_sim import default_unbalance, true_model
     from test.test_report import mcap_messages
 
-    pump = PACKAGE / "config" / "multistage_pump.yaml"
-    env = with_dds_env(os.environ)
-    env.pop("ROS_DOMAIN_ID", None)
-    bags = tmp_path / "bags"
-    args = ["demo", "--quick", "--no-report", "--config", str(pump), "--worn", "--bags", str(bags)]
-    proc = subprocess.run(
-        [sys.executable, "-c", CLI_CODE, *args, "--out", str(tmp_path / "out")],
-        capture_output=True, text=True, timeout=200, cwd=REPO, env=env, check=False,
-    )  # fmt: skip
+    pump = PUMP
+    proc = demos["test_worn_pump_demo_end_to_end"].result(200)
     output = proc.stdout
     assert proc.returncode == 0, f"stdout:\n{output[-4000:]}\nstderr:\n{proc.stderr[-3000:]}"
     assert output.count("  ok   ") == 7 and "MISSING" not in output
