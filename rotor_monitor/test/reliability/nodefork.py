@@ -4,9 +4,12 @@ with SIGKILL like the real fault), so a restart costs the node's own start-up, n
 
 Requests are files ``<dir>/req_<n>.json`` ({"args": [...], "out": path, "err": path}); for each the
 server forks a child running the CLI with those arguments (stdout and stderr to the files) and
-writes the child's pid to ``<dir>/req_<n>.pid``. Nothing of ROS is initialised before the fork (rclpy
-starts no thread on import). Prints ``NODEFORK READY`` on stderr; ends at SIGINT/SIGTERM, killing
-the children still running.
+writes the child's pid to ``<dir>/req_<n>.pid``, and once the child has ended its exit status to
+``<dir>/req_<n>.rc`` (as subprocess gives it: the exit code, or minus the signal that ended it).
+Nothing of ROS is initialised before the fork (rclpy starts no thread on import). The child starts
+as ``python -c CLI_CODE ARGS`` does: SIGINT raises KeyboardInterrupt, SIGTERM has its default action,
+and it ends with ``sys.exit`` (a normal interpreter exit: threads joined, atexit handlers run).
+Prints ``NODEFORK READY`` on stderr; ends at SIGINT/SIGTERM, killing the children still running.
 """
 
 from __future__ import annotations
@@ -21,6 +24,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
 def main() -> int:
     folder = Path(sys.argv[1])
     import rclpy  # noqa: F401  (the point: imported once, before the forks)
@@ -31,7 +40,7 @@ def main() -> int:
     stop = {"now": False}
     signal.signal(signal.SIGINT, lambda *_: stop.update(now=True))
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
-    children: set[int] = set()
+    children: dict[int, Path] = {}  # pid -> its request
     print("NODEFORK READY", file=sys.stderr, flush=True)
     while not stop["now"]:
         for req in sorted(folder.glob("req_*.json")):
@@ -40,31 +49,26 @@ def main() -> int:
                 continue
             spec = json.loads(req.read_text())
             pid = os.fork()
-            if pid == 0:  # the node process
-                signal.signal(signal.SIGINT, signal.SIG_DFL)
+            if pid == 0:  # the node process, as `python -c CLI_CODE ARGS` starts
+                signal.signal(signal.SIGINT, signal.default_int_handler)
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
                 out = os.open(spec["out"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
                 err = os.open(spec["err"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
                 os.dup2(out, 1)
                 os.dup2(err, 2)
-                code = 1
-                try:
-                    code = cli_main(spec["args"])
-                finally:
-                    os._exit(code if isinstance(code, int) else 1)
-            children.add(pid)
-            tmp = pid_file.with_suffix(".tmp")
-            tmp.write_text(str(pid))
-            tmp.replace(pid_file)
-        for pid in list(children):  # reap the killed ones
+                sys.exit(cli_main(spec["args"]))  # leaves main() and ends the interpreter as a fresh one does
+            children[pid] = req
+            _write(pid_file, str(pid))
+        for pid, req in list(children.items()):  # reap the ended ones, keep their exit status
             try:
-                done, _ = os.waitpid(pid, os.WNOHANG)
+                done, status = os.waitpid(pid, os.WNOHANG)
             except ChildProcessError:
-                done = pid
+                done, status = pid, None
             if done:
-                children.discard(pid)
+                del children[pid]
+                _write(req.with_suffix(".rc"), "" if status is None else str(os.waitstatus_to_exitcode(status)))
         time.sleep(0.005)
-    for pid in children:
+    for pid in list(children):
         try:
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)

@@ -8,8 +8,11 @@ listens; both are started with ``script(...)`` below.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
+import signal
 import struct
 import sys
 import time
@@ -140,6 +143,118 @@ def wait_file(path: Path, timeout_s: float) -> dict:
                 pass
         time.sleep(0.05)
     raise AssertionError(f"{path} not written within {timeout_s:g} s")
+
+
+class ForkServer:
+    """test/reliability/nodefork.py in a RosNamespace: one real node process per start(), forked from a
+    process that imported rclpy and the node once (a start costs the node's own start-up, not the
+    imports). Threads may start nodes at once."""
+
+    def __init__(self, ns, folder: Path) -> None:
+        import threading
+
+        self.folder = folder
+        folder.mkdir(parents=True, exist_ok=True)
+        self.proc = ns.start([PYTHON, str(HERE / "nodefork.py"), str(folder)], name="nodefork")
+        self.proc.wait_for("NODEFORK READY", 120)
+        self.count = 0
+        self._lock = threading.Lock()
+
+    def start(self, args: list[str], name: str) -> tuple[int, Path]:
+        """Fork ``rotor-monitor ARGS``; its pid and its stderr file."""
+        _, pid, err = self._request(args, name)
+        return pid, err
+
+    def node(self, args: list[str], name: str) -> ForkedNode:
+        """Fork ``rotor-monitor ARGS`` as a ForkedNode (the parts of harness.Proc a node test uses)."""
+        req, pid, err = self._request(args, name)
+        return ForkedNode(name, pid, err, req.with_suffix(".rc"))
+
+    def _request(self, args: list[str], name: str) -> tuple[Path, int, Path]:
+        with self._lock:
+            self.count += 1
+            req = self.folder / f"req_{self.count:04d}.json"
+        err = self.folder / f"{name}.err"
+        tmp = req.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"args": args, "out": str(self.folder / f"{name}.out"), "err": str(err)}))
+        tmp.replace(req)
+        pid_file = req.with_suffix(".pid")
+        deadline = time.monotonic() + 30
+        while not pid_file.exists():
+            assert self.proc.alive(), self.proc.tail()
+            assert time.monotonic() < deadline, "the fork server did not start the node"
+            time.sleep(0.005)
+        return req, int(pid_file.read_text()), err
+
+    def stop(self) -> None:
+        self.proc.stop(signal.SIGTERM, 30)
+
+
+class ForkedNode:
+    """A node forked by ForkServer, with harness.Proc's interface: its exit status comes from the server
+    (its parent), which writes it once it has reaped the node."""
+
+    def __init__(self, name: str, pid: int, err: Path, rc_file: Path) -> None:
+        self.name = name
+        self.pid = pid
+        self.err_path = err
+        self.out_path = err.with_suffix(".out")
+        self.rc_file = rc_file
+
+    @property
+    def stderr(self) -> str:
+        return self.err_path.read_text(errors="replace") if self.err_path.exists() else ""
+
+    @property
+    def stdout(self) -> str:
+        return self.out_path.read_text(errors="replace") if self.out_path.exists() else ""
+
+    @property
+    def returncode(self) -> int | None:
+        if not self.rc_file.exists():
+            return None
+        text = self.rc_file.read_text()
+        return int(text) if text else -signal.SIGKILL
+
+    def alive(self) -> bool:
+        return self.returncode is None
+
+    def send_signal(self, sig: int) -> None:
+        if self.alive():
+            os.kill(self.pid, sig)
+
+    def wait(self, timeout_s: float) -> int:
+        deadline = time.monotonic() + timeout_s
+        while (code := self.returncode) is None:
+            if time.monotonic() > deadline:
+                self.kill()
+                raise AssertionError(f"{self.name} did not exit within {timeout_s:g} s:\n{self.tail()}")
+            time.sleep(0.005)
+        return code
+
+    def wait_for(self, pattern: str, timeout_s: float) -> re.Match:
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout_s
+        while not (match := regex.search(self.stderr)):
+            if not self.alive():
+                raise AssertionError(f"{self.name} exited ({self.returncode}) before {pattern!r}:\n{self.tail()}")
+            if time.monotonic() > deadline:
+                raise AssertionError(f"{self.name}: no {pattern!r} within {timeout_s:g} s:\n{self.tail()}")
+            time.sleep(0.02)
+        return match
+
+    def kill(self) -> None:
+        if self.alive():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+            deadline = time.monotonic() + 10
+            while self.alive() and time.monotonic() < deadline:
+                time.sleep(0.005)
+
+    def tail(self, lines: int = 30) -> str:
+        out = "\n".join(self.stdout.splitlines()[-lines:])
+        err = "\n".join(self.stderr.splitlines()[-lines:])
+        return f"--- stdout of {self.name}:\n{out}\n--- stderr of {self.name}:\n{err}"
 
 
 # --------------------------------------------------------------------------- bags

@@ -82,11 +82,11 @@ def _lane_states(probe) -> list[tuple[int, float]]:
 FIRST_STATE_S = 30.0
 
 
-def _start_and_wait_for_samples(ns: RosNamespace, trial: Trial, probe):
+def _start_and_wait_for_samples(server: nk.ForkServer, trial: Trial, probe):
     name = f"lane{trial.lane}"
     params = {"recording.enabled": True, "recording.folder": str(trial.folder)}
     before = len(_lane_states(probe))
-    node = ns.rotor_monitor(*nk.node_args(name, topic=trial.topic, params=params), name=f"node_t{trial.index:02d}")
+    node = server.node(nk.node_args(name, topic=trial.topic, params=params), name=f"node_t{trial.index:02d}")
     node.wait_for(r"monitoring \S+ on", 90)
     trial.ready_wall_ns = time.time_ns()
     deadline = time.monotonic() + FIRST_STATE_S
@@ -103,14 +103,14 @@ def _start_and_wait_for_samples(ns: RosNamespace, trial: Trial, probe):
     raise AssertionError(f"the restarted node got no sample within {FIRST_STATE_S:g} s of 'monitoring ... on'")
 
 
-def _run_trial(ns: RosNamespace, trial: Trial, probe, rng: random.Random) -> None:
+def _run_trial(server: nk.ForkServer, trial: Trial, probe, rng: random.Random) -> None:
     """One node of the lane (same name each time): record, wait for its first state, signal at random."""
     node = None
     try:
-        node, before = _start_and_wait_for_samples(ns, trial, probe)
+        node, before = _start_and_wait_for_samples(server, trial, probe)
         time.sleep(rng.uniform(0.3, 2.5))  # a random moment of the recording
         trial.kill_wall_ns = time.time_ns()
-        node.popen.send_signal(trial.sig)
+        node.send_signal(trial.sig)
         trial.node_rc = node.wait(30)
         trial.node_err = node.stderr
         time.sleep(0.2)  # states in flight reach the listener
@@ -191,7 +191,14 @@ def test_sigkill_sigint_sigterm_during_recording(ns, tmp_path):
     """20 SIGKILLs at random moments: every bag repairs and holds all but the last second; SIGINT and
     SIGTERM: every bag complete as it is. Trials run in a few lanes in parallel, each with one
     publisher and one listener running throughout and a new node (same name) per trial; what the
-    node processed is what its states, seen by the listener, say."""
+    node processed is what its states, seen by the listener, say.
+
+    Each trial's node is a process of its own forked by test/reliability/nodefork.py (nodekit.ForkServer,
+    as test_node_restart.py does), which imported rclpy and the node once: the node runs the CLI's
+    `run` from its start-up on, records, and is signalled as a process started by `python -c` is; a
+    start costs the node's start-up, not 1-2 s of imports times 24 on two cores (CI time: about 12 s).
+    Nodes exec'd as users start them are signalled in test/ros/test_node_live.py, the disk test below
+    and the docs' command blocks."""
     rng = random.Random(20261214)
     sigs = [signal.SIGKILL] * KILL_TRIALS + list(SIGNAL_TRIALS)
     rng.shuffle(sigs)
@@ -208,6 +215,7 @@ def test_sigkill_sigint_sigterm_during_recording(ns, tmp_path):
                   "--out", str(tmp_path / f"lane{lane}_probe.json")], name=f"probe_lane{lane}")
         for lane in range(LANES)
     ]
+    server = nk.ForkServer(ns, tmp_path / "nodes")
     for gen in gens:
         gen.wait_for("LOADGEN START", 60)
     for probe in probes:
@@ -216,15 +224,18 @@ def test_sigkill_sigint_sigterm_during_recording(ns, tmp_path):
     def lane(items: list[Trial], seed: int) -> None:
         lane_rng = random.Random(seed)
         for trial in items:
-            _run_trial(ns, trial, probes[trial.lane], lane_rng)
+            _run_trial(server, trial, probes[trial.lane], lane_rng)
 
     threads = [threading.Thread(target=lane, args=(trials[i::LANES], i)) for i in range(LANES)]
     for t in threads:
         t.start()
     for t in threads:
         t.join(400)
+    server.stop()
+    for proc in (*gens, *probes):  # all at once, then wait for each (one SIGINT each): they end independently
+        proc.popen.send_signal(signal.SIGINT)
     for proc in (*gens, *probes):
-        proc.stop(signal.SIGINT, 60)
+        proc.wait(60)
     failures, lines = [], []
     for trial in trials:
         kind = signal.Signals(trial.sig).name

@@ -55,35 +55,6 @@ def _rotor_config(tmp_path: Path) -> Path:
     return path
 
 
-class ForkServer:
-    """test/reliability/nodefork.py in the namespace: one real node process per start()."""
-
-    def __init__(self, ns: RosNamespace, folder: Path) -> None:
-        self.folder = folder
-        folder.mkdir(parents=True, exist_ok=True)
-        self.proc = ns.start([nk.PYTHON, str(nk.HERE / "nodefork.py"), str(folder)], name="nodefork")
-        self.proc.wait_for("NODEFORK READY", 120)
-        self.count = 0
-
-    def start(self, args: list[str], name: str) -> tuple[int, Path]:
-        self.count += 1
-        req = self.folder / f"req_{self.count:04d}.json"
-        err = self.folder / f"{name}.err"
-        tmp = req.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"args": args, "out": str(self.folder / f"{name}.out"), "err": str(err)}))
-        tmp.replace(req)
-        pid_file = req.with_suffix(".pid")
-        deadline = time.monotonic() + 30
-        while not pid_file.exists():
-            assert self.proc.alive(), self.proc.tail()
-            assert time.monotonic() < deadline, "the fork server did not start the node"
-            time.sleep(0.005)
-        return int(pid_file.read_text()), err
-
-    def stop(self) -> None:
-        self.proc.stop(signal.SIGTERM, 30)
-
-
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -128,7 +99,7 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
         gen = ns.start([*nk.script("loadgen.py"), "--topic", "/restart/speed", "--rate-hz", "1000", "--forever",
                         "--wait-subscribers", "0"], name="gen")  # fmt: skip
         gen.wait_for("LOADGEN START", 60)
-        server = ForkServer(ns, tmp_path / "nodes")
+        server = nk.ForkServer(ns, tmp_path / "nodes")
         config = _rotor_config(tmp_path)
         args = ["run", "--ros-args", "-r", "__ns:=/restart", "-p", f"rotor_config:={config}",
                 "-p", "recording.enabled:=false"]  # fmt: skip
@@ -143,7 +114,10 @@ def test_restarted_node_gets_samples_at_once(can_unshare, tmp_path):
             ids.append(int(chosen.group(1)) if chosen else None)
             resubscribed += "subscription recreated" in text
             firsts.append(GIVE_UP_S if first is None else first)
-            time.sleep(rng.uniform(0.05, 0.5))  # a random moment of its life
+            # A random moment of its life, the samples flowing at 1 kHz (20-200 of them): the kill lands
+            # anywhere in the node's and Fast DDS's work on them, as at 0.05-0.5 s, our earlier choice
+            # (the issue fixes 40 restarts, not their length; CI time: about 6 s).
+            time.sleep(rng.uniform(0.02, 0.2))
             os.kill(pid, signal.SIGKILL)
             _wait_gone(pid)  # restarted once dead, as a supervisor does (a dying node still holds its ports)
         assert gen.alive(), gen.tail()
