@@ -100,8 +100,41 @@ def recorded_numerics_here() -> bool:
 
 
 def run_verify(out: Path, kernel: str | None) -> subprocess.CompletedProcess:
-    return subprocess.run([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], env=_env(kernel),
-                          capture_output=True, text=True, timeout=300, cwd=REPO, check=False)  # fmt: skip
+    return run_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))])[0]
+
+
+def run_together(commands: list[tuple[list[str], dict[str, str]]]) -> list[subprocess.CompletedProcess]:
+    """Run independent commands (args, env) at once, in fresh processes (cwd the repository), and give
+    each its completed process, in order. (CI time: a replay is a single thread; this host has two cores.
+    Bits do not depend on what else runs: each process has its own numerics.)"""
+    procs = [subprocess.Popen(args, env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for args, env in commands]  # fmt: skip
+    done = []
+    try:
+        for proc in procs:
+            out, err = proc.communicate(timeout=300)
+            done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+    return done
+
+
+def replayed_kernels() -> list[str]:
+    """The kernels test_sample_bag_verifies_under_each_openblas_kernel replays with (its skips left out)."""
+    recorded = numerics_of(SAMPLE).blas_kernel
+    default_core = recorded if can_run_kernel(recorded) else core_for(None)
+    out: list[str] = []
+    for kernel in KERNELS:
+        core = core_for(kernel)
+        if core is None or core == default_core:
+            continue
+        if any(core != "?" and core_for(k) == core for k in KERNELS[: KERNELS.index(kernel)]):
+            continue
+        out.append(kernel)
+    return out
 
 
 def verdicts(stdout: str) -> dict[str, tuple[int, int, str]]:
@@ -240,9 +273,21 @@ def test_a_missing_message_is_a_difference(states) -> None:
 
 
 @pytest.fixture(scope="module")
-def default_run(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
-    out = tmp_path_factory.mktemp("verify") / "default"
-    return run_verify(out, None), out
+def kernel_runs(tmp_path_factory) -> dict[str | None, tuple[subprocess.CompletedProcess, Path]]:
+    """`replay --verify` of the sample bag as a user runs it (None) and forced to each other kernel this
+    CPU runs, all at once; each test reads the replays it checks (a forced one also serves as the bag
+    recorded with another kernel in test_a_replay_runs_with_the_recording_s_kernel_and_gives_its_bits)."""
+    root = tmp_path_factory.mktemp("verify")
+    kernels: list[str | None] = [None, *replayed_kernels()]
+    outs = [root / (kernel or "default") for kernel in kernels]
+    procs = run_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))
+                          for kernel, out in zip(kernels, outs)])  # fmt: skip
+    return {kernel: (proc, out) for kernel, proc, out in zip(kernels, procs, outs)}
+
+
+@pytest.fixture(scope="module")
+def default_run(kernel_runs) -> tuple[subprocess.CompletedProcess, Path]:
+    return kernel_runs[None]
 
 
 def test_readme_verify_of_the_sample_bag_passes(default_run) -> None:
@@ -268,7 +313,7 @@ def test_readme_verify_of_the_sample_bag_passes(default_run) -> None:
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_sample_bag_verifies_under_each_openblas_kernel(kernel, default_run, tmp_path) -> None:
+def test_sample_bag_verifies_under_each_openblas_kernel(kernel, default_run, kernel_runs) -> None:
     """--verify passes under every kernel this CPU runs, and each of them really gave other bits."""
     core = core_for(kernel)
     if core is None:
@@ -282,8 +327,8 @@ def test_sample_bag_verifies_under_each_openblas_kernel(kernel, default_run, tmp
     same = next((k for k in before if core != "?" and core_for(k) == core), None)
     if same is not None:
         pytest.skip(f"OPENBLAS_CORETYPE={kernel} runs the {core} kernel here, as {same} does")
-    out = tmp_path / kernel
-    proc = run_verify(out, kernel)
+    assert kernel in replayed_kernels()
+    proc, out = kernel_runs[kernel]
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert set(verdicts(proc.stdout)) == {ROTOR_STATE, ALERT}, proc.stdout
     # The forced kernel changed bits (else this test proves nothing), within the promise.
@@ -356,27 +401,29 @@ def _other_kernel() -> str | None:
     return next((k for k in KERNELS if core_for(k) not in (None, default)), None)
 
 
-def test_a_replay_runs_with_the_recording_s_kernel_and_gives_its_bits(default_run, tmp_path) -> None:
+def test_a_replay_runs_with_the_recording_s_kernel_and_gives_its_bits(kernel_runs, tmp_path) -> None:
     """A bag recorded with another OpenBLAS kernel (a replay forced to it: a session bag like the
     node's) is replayed, by the plain command, with that kernel: bit-equal, and it says so; with
     --native-kernel, this CPU's kernel: other bits, within the tolerance."""
     kernel = _other_kernel()
     if kernel is None:
         pytest.skip("this CPU runs a single OpenBLAS kernel")
-    forced = tmp_path / "forced"
-    proc = run_verify(forced, kernel)
+    if kernel in kernel_runs:  # the forced replay test_sample_bag_verifies_under_each_openblas_kernel checks
+        proc, forced = kernel_runs[kernel]
+    else:  # its kernel maps onto another one's here
+        forced = tmp_path / "forced"
+        proc = run_verify(forced, kernel)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert numerics_of(forced).blas_kernel == core_for(kernel)
-    again = tmp_path / "again"
-    proc = subprocess.run([*EXE, "replay", str(forced), "-o", str(again), "--verify", "--quiet"], env=_env(None),
-                          capture_output=True, text=True, timeout=300, cwd=REPO, check=False)  # fmt: skip
+    again, native = tmp_path / "again", tmp_path / "native"
+    plain = [*EXE, "replay", str(forced), "-o", str(again), "--verify", "--quiet"]
+    args = [*EXE, "replay", str(forced), "-o", str(native), "--verify", "--quiet", "--native-kernel"]
+    proc, native_proc = run_together([(plain, _env(None)), (args, _env(None))])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"running with the recording's OpenBLAS {core_for(kernel)} kernel" in proc.stderr, proc.stderr
     assert f"verify: recorded and replayed with OpenBLAS {core_for(kernel)} kernel" in proc.stdout, proc.stdout
     assert {v for _, _, v in verdicts(proc.stdout).values()} == {"identical"}, proc.stdout
-    native = tmp_path / "native"
-    args = [*EXE, "replay", str(forced), "-o", str(native), "--verify", "--quiet", "--native-kernel"]
-    proc = subprocess.run(args, env=_env(None), capture_output=True, text=True, timeout=300, cwd=REPO, check=False)
+    proc = native_proc
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "running with the recording's" not in proc.stderr
     assert "floats within 1e-06 relative" in proc.stdout
@@ -435,14 +482,14 @@ def test_a_bag_recorded_with_fewer_simd_targets_replays_with_them_bit_equal(tmp_
     assert proc.returncode == 0, proc.stdout + proc.stderr
     session = Path(proc.stdout.strip().splitlines()[-1])
     assert numerics_of(session).numpy_simd == ""  # the recording knew it ran without them
-    args = [*EXE, "replay", str(session), "-o", str(tmp_path / "out"), "--verify", "--quiet"]
-    proc = subprocess.run(args, env=_env(None), capture_output=True, text=True, timeout=300, cwd=REPO, check=False)
+    plain = [*EXE, "replay", str(session), "-o", str(tmp_path / "out"), "--verify", "--quiet"]
+    args = [*EXE, "replay", str(session), "-o", str(tmp_path / "native"), "--verify", "--quiet", "--native-kernel"]
+    proc, native_proc = run_together([(plain, _env(None)), (args, _env(None))])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"numpy SIMD baseline (NPY_DISABLE_CPU_FEATURES={targets})" in proc.stderr, proc.stderr
     assert "every float bit-equal (same numerics)" in proc.stdout, proc.stdout
     assert {v for _, _, v in verdicts(proc.stdout).values()} == {"identical"}, proc.stdout
-    args = [*EXE, "replay", str(session), "-o", str(tmp_path / "native"), "--verify", "--quiet", "--native-kernel"]
-    proc = subprocess.run(args, env=_env(None), capture_output=True, text=True, timeout=300, cwd=REPO, check=False)
+    proc = native_proc
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "running with the recording's" not in proc.stderr and "floats within 1e-06 relative" in proc.stdout
 
