@@ -364,12 +364,45 @@ def run_block(block: Block, tmp_path: Path) -> tuple[int, str]:
     return proc.returncode, out
 
 
+# CI time: the selected blocks run two at a time (this host has two cores), each as run_block runs it
+# alone: a copy of the repository, a network + mount namespace and a process group of its own, so no
+# block sees another's files, DDS traffic or processes. Most wait on DDS and a simulated profile's
+# seconds. test_command_block then checks each block's own result, as before.
+BLOCKS_AT_ONCE = 2
+
+
+@pytest.fixture(scope="module")
+def block_runs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    """Every selected command block's (exit status, output), or the exception running it raised."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    selected = [
+        item.callspec.params["block"]
+        for item in request.session.items
+        if item.module is request.module and item.originalname == "test_command_block"
+    ]
+
+    folders = [tmp_path_factory.mktemp("block") for _ in selected]
+
+    def run(block: Block, folder: Path) -> object:
+        try:
+            return run_block(block, folder)
+        except BaseException as exc:  # pytest.skip too: the test raises it again
+            return exc
+
+    with ThreadPoolExecutor(BLOCKS_AT_ONCE) as pool:
+        return dict(zip([b.where for b in selected], pool.map(run, selected, folders)))
+
+
 @pytest.mark.skipif(not (VENV / "bin" / "rotor-monitor").exists(), reason="the docs' commands use .venv (setup.sh)")
-@pytest.mark.timeout(BLOCK_TIMEOUT_S + 60)
+@pytest.mark.timeout(3 * BLOCK_TIMEOUT_S + 60)  # the first one waits for the blocks run before it
 @pytest.mark.parametrize(("block", "example"), RUNNABLE, ids=[b.where for b, _ in RUNNABLE])
-def test_command_block(block: Block, example: Block | None, tmp_path: Path) -> None:
+def test_command_block(block: Block, example: Block | None, block_runs: dict[str, object]) -> None:
     """The block exits 0 and prints what the output example after it shows."""
-    status, output = run_block(block, tmp_path)
+    result = block_runs[block.where]
+    if isinstance(result, BaseException):
+        raise result
+    status, output = result
     assert status == 0, f"{block.where}: exit status {status}\n--- block:\n{block.text}--- output:\n{output[-6000:]}"
     if example is not None:
         line = missing_output(example.text, output)
