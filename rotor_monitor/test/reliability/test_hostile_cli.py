@@ -67,6 +67,31 @@ def rotor_monitor(*args: str, cwd: Path, timeout: float = 120.0, **kwargs) -> su
     )
 
 
+def rotor_monitor_each(
+    commands: list[list[str]], cwd: Path, timeout: float = 120.0
+) -> list[subprocess.CompletedProcess]:
+    """``rotor_monitor(*command)`` for independent commands, two processes at a time (CI time: this host
+    has two cores); the completed processes in order. Each is the real command line in a process of
+    its own as above; none may wait for another (each has its own timeout)."""
+    done: list[subprocess.CompletedProcess] = []
+    for first in range(0, len(commands), 2):
+        procs = [
+            subprocess.Popen([*CLI, *command], cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+            for command in commands[first : first + 2]
+        ]  # fmt: skip
+        try:
+            for proc in procs:
+                out, err = proc.communicate(timeout=timeout)
+                done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
+        finally:
+            for proc in procs:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.communicate()
+    return done
+
+
 #: What `replay` says before it re-runs itself with a recording's numerics (cli/replay.py), on a CPU
 #: whose OpenBLAS kernel or numpy SIMD targets differ from the recording's: information, not an error.
 RERUN_NOTE = "rotor-monitor replay: running with the recording's "
@@ -146,14 +171,16 @@ def test_directories_a_fifo_and_a_device_are_not_bags(work: Path) -> None:
     (work / "nometa").mkdir()
     (work / "nometa" / "x.db3").write_bytes(b"\0" * 16)
     os.mkfifo(work / "fifo")  # opening it would block forever: must not be opened
-    for bag, fragment in (
-        ("empty", "has no metadata.yaml"),
-        ("nometa", "has no metadata.yaml"),
-        ("fifo", "fifo is not a bag"),
-        ("/dev/null", "/dev/null is not a bag"),
-    ):
-        refused(rotor_monitor("bag", "info", bag, cwd=work, timeout=60), "bag info", fragment)
-    refused(rotor_monitor("replay", "fifo", cwd=work, timeout=60), "replay", "fifo is not a bag")
+    cases = (
+        (("bag", "info", "empty"), "bag info", "has no metadata.yaml"),
+        (("bag", "info", "nometa"), "bag info", "has no metadata.yaml"),
+        (("bag", "info", "fifo"), "bag info", "fifo is not a bag"),
+        (("bag", "info", "/dev/null"), "bag info", "/dev/null is not a bag"),
+        (("replay", "fifo"), "replay", "fifo is not a bag"),
+    )
+    procs = rotor_monitor_each([list(command) for command, _, _ in cases], cwd=work, timeout=60)
+    for proc, (_, named, fragment) in zip(procs, cases):
+        refused(proc, named, fragment)
     sentinels_intact(work)
 
 
@@ -163,8 +190,8 @@ def test_a_fifo_inside_a_bag_is_never_opened(work: Path) -> None:
     (bag / "metadata.yaml").write_bytes((SAMPLE_BAG / "metadata.yaml").read_bytes())
     for mcap in SAMPLE_BAG.glob("*.mcap"):
         os.mkfifo(bag / mcap.name)  # a reader opening it would wait forever for a writer
-    for command in (["bag", "info", "fifobag"], ["replay", "fifobag", "-o", "out"], ["report", "fifobag", "-o", "rep"]):
-        proc = rotor_monitor(*command, cwd=work, timeout=60)
+    commands = [["bag", "info", "fifobag"], ["replay", "fifobag", "-o", "out"], ["report", "fifobag", "-o", "rep"]]
+    for command, proc in zip(commands, rotor_monitor_each(commands, cwd=work, timeout=60)):
         refused(proc, " ".join(command[:2]) if command[0] == "bag" else command[0], "is not a regular file (a FIFO")
     assert not (work / "out").exists() and not (work / "rep").exists()
     sentinels_intact(work)
@@ -177,9 +204,8 @@ def test_a_fifo_as_metadata_yaml_is_never_opened_nor_replaced(work: Path) -> Non
     for mcap in SAMPLE_BAG.glob("*.mcap"):
         (bag / mcap.name).write_bytes(mcap.read_bytes())
     os.mkfifo(bag / "metadata.yaml")
-    commands = (["bag", "info", "fifometa"], ["replay", "fifometa", "-o", "out"], ["report", "fifometa", "-o", "rep"])
-    for command in commands:
-        proc = rotor_monitor(*command, cwd=work, timeout=60)
+    commands = [["bag", "info", "fifometa"], ["replay", "fifometa", "-o", "out"], ["report", "fifometa", "-o", "rep"]]
+    for command, proc in zip(commands, rotor_monitor_each(commands, cwd=work, timeout=60)):
         named = " ".join(command[:2]) if command[0] == "bag" else command[0]  # "bag info" as typed
         refused(proc, named, "metadata.yaml is not a regular file")
     proc = rotor_monitor("bag", "repair", "fifometa", cwd=work, timeout=60)
@@ -289,8 +315,8 @@ def test_o_refuses_a_directory_a_device_a_fifo_and_a_symlink(work: Path, tmp_pat
         (("--format", "json", "-o", "/dev/null"), "not a regular file"),
         (("--format", "png", "-o", str(tmp_path / "nodir" / "x.png")), "No such file or directory"),
     )
-    for args, fragment in cases:
-        proc = rotor_monitor("bearings", "--speeds", "10:300:3", *args, cwd=work, timeout=60)
+    procs = rotor_monitor_each([["bearings", "--speeds", "10:300:3", *args] for args, _ in cases], cwd=work, timeout=60)
+    for proc, (_, fragment) in zip(procs, cases):
         refused(proc, "bearings", fragment)
     assert target.read_text() == "outside\n"
     assert not (tmp_path / "created_through_link.json").exists()
@@ -354,8 +380,8 @@ EVIL_NAME = 'name: "pump\\nFAKE LINE\\e[2J\\0\\x7f\\x9b"'
 
 def test_control_characters_of_the_rotor_name_are_escaped(work: Path, tmp_path: Path) -> None:
     cfg = config_with(tmp_path, "name: paper_pump_rotor_double_porous", EVIL_NAME)
-    for command in ("bearings", "campbell"):
-        proc = rotor_monitor(command, str(cfg), "--speeds", "10:300:3", cwd=work)
+    commands = [[command, str(cfg), "--speeds", "10:300:3"] for command in ("bearings", "campbell")]
+    for proc in rotor_monitor_each(commands, cwd=work):
         assert proc.returncode == 0, proc.stderr
         assert not re.search("[\x00-\x08\x0b-\x1f\x7f-\x9f]", proc.stdout), proc.stdout[:300]
         first = proc.stdout.splitlines()[0]
