@@ -41,6 +41,7 @@ from rotor_monitor.recording.replay import (
     relative_difference,
 )
 from test.installed import console_script
+from test.processes import run_together
 
 PACKAGE = Path(__file__).resolve().parent.parent  # the package folder rotor_monitor/ (package.xml, config/)
 REPO = PACKAGE.parent  # the repository (bags/, msg_schemas/, scripts/)
@@ -100,26 +101,14 @@ def recorded_numerics_here() -> bool:
 
 
 def run_verify(out: Path, kernel: str | None) -> subprocess.CompletedProcess:
-    return run_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))])[0]
+    return replays_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))])[0]
 
 
-def run_together(commands: list[tuple[list[str], dict[str, str]]]) -> list[subprocess.CompletedProcess]:
+def replays_together(commands: list[tuple[list[str], dict[str, str]]]) -> list[subprocess.CompletedProcess]:
     """Run independent commands (args, env) at once, in fresh processes (cwd the repository), and give
     each its completed process, in order. (CI time: a replay is a single thread; this host has two cores.
     Bits do not depend on what else runs: each process has its own numerics.)"""
-    procs = [subprocess.Popen(args, env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for args, env in commands]  # fmt: skip
-    done = []
-    try:
-        for proc in procs:
-            out, err = proc.communicate(timeout=300)
-            done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-    finally:
-        for proc in procs:
-            if proc.poll() is None:
-                proc.kill()
-                proc.communicate()
-    return done
+    return run_together([args for args, _ in commands], envs=[env for _, env in commands], timeout=300, cwd=REPO)
 
 
 def replayed_kernels() -> list[str]:
@@ -280,7 +269,7 @@ def kernel_runs(tmp_path_factory) -> dict[str | None, tuple[subprocess.Completed
     root = tmp_path_factory.mktemp("verify")
     kernels: list[str | None] = [None, *replayed_kernels()]
     outs = [root / (kernel or "default") for kernel in kernels]
-    procs = run_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))
+    procs = replays_together([([*EXE, "replay", str(SAMPLE), "-o", str(out), "--verify", "--quiet"], _env(kernel))
                           for kernel, out in zip(kernels, outs)])  # fmt: skip
     return {kernel: (proc, out) for kernel, proc, out in zip(kernels, procs, outs)}
 
@@ -418,7 +407,7 @@ def test_a_replay_runs_with_the_recording_s_kernel_and_gives_its_bits(kernel_run
     again, native = tmp_path / "again", tmp_path / "native"
     plain = [*EXE, "replay", str(forced), "-o", str(again), "--verify", "--quiet"]
     args = [*EXE, "replay", str(forced), "-o", str(native), "--verify", "--quiet", "--native-kernel"]
-    proc, native_proc = run_together([(plain, _env(None)), (args, _env(None))])
+    proc, native_proc = replays_together([(plain, _env(None)), (args, _env(None))])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"running with the recording's OpenBLAS {core_for(kernel)} kernel" in proc.stderr, proc.stderr
     assert f"verify: recorded and replayed with OpenBLAS {core_for(kernel)} kernel" in proc.stdout, proc.stdout
@@ -484,7 +473,7 @@ def test_a_bag_recorded_with_fewer_simd_targets_replays_with_them_bit_equal(tmp_
     assert numerics_of(session).numpy_simd == ""  # the recording knew it ran without them
     plain = [*EXE, "replay", str(session), "-o", str(tmp_path / "out"), "--verify", "--quiet"]
     args = [*EXE, "replay", str(session), "-o", str(tmp_path / "native"), "--verify", "--quiet", "--native-kernel"]
-    proc, native_proc = run_together([(plain, _env(None)), (args, _env(None))])
+    proc, native_proc = replays_together([(plain, _env(None)), (args, _env(None))])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f"numpy SIMD baseline (NPY_DISABLE_CPU_FEATURES={targets})" in proc.stderr, proc.stderr
     assert "every float bit-equal (same numerics)" in proc.stdout, proc.stdout
@@ -519,19 +508,11 @@ def test_eight_fresh_processes_give_the_recorded_bits(tmp_path) -> None:
 
     session = record_synthetic_session(tmp_path, config_path=PACKAGE / "config" / "pump_rotor.yaml",
                                        profile=((0.0, 140.0), (1.5, 170.0)), name="runup")  # fmt: skip
-    procs = []
-    results = []
-    for seed in range(8):
-        args = [sys.executable, "-c", CHURN, str(seed), str(session), str(tmp_path / f"p{seed}")]
-        procs.append(subprocess.Popen(args, env=_env(None), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                      cwd=REPO))  # fmt: skip
-        if len(procs) == 2 or seed == 7:  # two at a time: the two cores
-            for proc in procs:
-                out, err = proc.communicate(timeout=300)
-                results.append((proc.returncode, out, err))
-            procs = []
+    commands = [[sys.executable, "-c", CHURN, str(seed), str(session), str(tmp_path / f"p{seed}")] for seed in range(8)]
+    results = run_together(commands, envs=[_env(None)] * 8, at_a_time=2, timeout=300, cwd=REPO)  # the two cores
     assert len(results) == 8
-    for code, out, err in results:
+    for result in results:
+        code, out, err = result.returncode, result.stdout, result.stderr
         assert code == 0, out + err
         assert "every float bit-equal (same numerics)" in out, out
         found = verdicts(out)

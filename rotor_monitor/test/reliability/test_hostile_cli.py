@@ -36,6 +36,7 @@ from rotor_monitor.cli import main as cli_main
 from rotor_monitor.config import default_config_path, safe_load
 from rotor_monitor.physics.campbell import StabilityCrossing
 from rotor_monitor.physics.types import Whirl
+from test.processes import run_together
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -73,23 +74,8 @@ def rotor_monitor_each(
     """``rotor_monitor(*command)`` for independent commands, two processes at a time (CI time: this host
     has two cores); the completed processes in order. Each is the real command line in a process of
     its own as above; none may wait for another (each has its own timeout)."""
-    done: list[subprocess.CompletedProcess] = []
-    for first in range(0, len(commands), 2):
-        procs = [
-            subprocess.Popen([*CLI, *command], cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-            for command in commands[first : first + 2]
-        ]  # fmt: skip
-        try:
-            for proc in procs:
-                out, err = proc.communicate(timeout=timeout)
-                done.append(subprocess.CompletedProcess(proc.args, proc.returncode, out, err))
-        finally:
-            for proc in procs:
-                if proc.poll() is None:
-                    proc.kill()
-                    proc.communicate()
-    return done
+    return run_together([[*CLI, *command] for command in commands], timeout=timeout, at_a_time=2, cwd=cwd,
+                        stdin=subprocess.DEVNULL)  # fmt: skip
 
 
 #: What `replay` says before it re-runs itself with a recording's numerics (cli/replay.py), on a CPU
